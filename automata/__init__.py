@@ -1,0 +1,78 @@
+"""omega-rm's automata core: words, DFAs, transducers and omega-automata.
+
+Deterministic Büchi is strictly weaker than deterministic Muller = Rabin = Streett =
+parity = nondeterministic Büchi; see docs/automata.md.
+"""
+
+from automata.acceptance import (
+    FALSE,
+    TRUE,
+    And,
+    Buchi,
+    CoBuchi,
+    Condition,
+    EmersonLei,
+    Fin,
+    Formula,
+    Inf,
+    Muller,
+    Or,
+    Parity,
+    Rabin,
+    Streett,
+)
+from automata.dfa import DFA
+from automata.errors import (
+    AutomatonError,
+    ConversionError,
+    HOAError,
+    IncompleteError,
+    InvalidConditionError,
+    InvalidStateError,
+    InvalidSymbolError,
+    InvalidWordError,
+    NondeterminismError,
+)
+from automata.hoa import read_hoa, write_hoa
+from automata.omega import DeterministicOmegaAutomaton, NondeterministicOmegaAutomaton
+from automata.transducers import Mealy, Moore
+from automata.words import Lasso, format_lasso, format_word, parse_lasso, parse_word
+
+__all__ = [
+    "DFA",
+    "FALSE",
+    "TRUE",
+    "And",
+    "AutomatonError",
+    "Buchi",
+    "CoBuchi",
+    "Condition",
+    "ConversionError",
+    "DeterministicOmegaAutomaton",
+    "EmersonLei",
+    "Fin",
+    "Formula",
+    "HOAError",
+    "IncompleteError",
+    "Inf",
+    "InvalidConditionError",
+    "InvalidStateError",
+    "InvalidSymbolError",
+    "InvalidWordError",
+    "Lasso",
+    "Mealy",
+    "Moore",
+    "Muller",
+    "NondeterminismError",
+    "NondeterministicOmegaAutomaton",
+    "Or",
+    "Parity",
+    "Rabin",
+    "Streett",
+    "format_lasso",
+    "format_word",
+    "parse_lasso",
+    "parse_word",
+    "read_hoa",
+    "write_hoa",
+]

@@ -1,0 +1,649 @@
+"""Read and write the Hanoi Omega-Automata format (HOA v1), state-based acceptance.
+
+Alphabets: an alphabet of frozensets of proposition names that is the whole power set
+2^AP is written with those propositions as HOA's ``AP``. Any other alphabet is encoded
+in binary over propositions ``s0, s1, ...``, and the header ``omega-rm-alphabet:``
+(lower case, so other tools ignore it) names the symbols in code order.
+
+Conditions: Büchi, co-Büchi, Rabin, Streett and parity are written with their
+``acc-name`` and canonical ``Acceptance`` formulas; Muller with one mark per state and
+the header ``omega-rm-acceptance: Muller``; anything else as its Emerson-Lei formula.
+Writing then reading gives back an equal automaton when states and symbols are strings
+(or, for 2^AP alphabets, frozensets of strings).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass, field
+
+from automata._base import sort_key
+from automata.acceptance import (
+    FALSE,
+    TRUE,
+    And,
+    Buchi,
+    CoBuchi,
+    Condition,
+    EmersonLei,
+    Fin,
+    Formula,
+    Inf,
+    Muller,
+    Or,
+    Parity,
+    Rabin,
+    Streett,
+)
+from automata.errors import HOAError
+from automata.omega import DeterministicOmegaAutomaton, NondeterministicOmegaAutomaton
+
+State = Hashable
+Symbol = Hashable
+OmegaAutomaton = DeterministicOmegaAutomaton | NondeterministicOmegaAutomaton
+
+
+# =========================================================================== writing
+
+
+def write_hoa(automaton: OmegaAutomaton, *, name: str | None = None) -> str:
+    """The automaton as HOA v1 text."""
+    states = _ordered_states(automaton)
+    index = {q: i for i, q in enumerate(states)}
+    aps, encode, symbol_names = _alphabet_encoding(automaton.alphabet)
+    acc_name, mark_formula, mark_sets, extra = _acceptance(automaton.condition, states)
+
+    lines = ["HOA: v1"]
+    if name is not None:
+        lines.append(f"name: {_quote(name)}")
+    lines.append(f"States: {len(states)}")
+    starts = (
+        [automaton.initial]
+        if isinstance(automaton, DeterministicOmegaAutomaton)
+        else sorted(automaton.initial, key=sort_key)
+    )
+    lines.extend(f"Start: {index[q]}" for q in starts)
+    lines.append(f"AP: {len(aps)}" + "".join(f" {_quote(p)}" for p in aps))
+    if symbol_names is not None:
+        lines.append("omega-rm-alphabet:" + "".join(f" {_quote(s)}" for s in symbol_names))
+    if acc_name is not None:
+        lines.append(f"acc-name: {acc_name}")
+    lines.extend(extra)
+    lines.append(f"Acceptance: {len(mark_sets)} {mark_formula}")
+    properties = ["state-acc", "explicit-labels", "trans-labels"]
+    if isinstance(automaton, DeterministicOmegaAutomaton):
+        properties.append("deterministic")
+    lines.append("properties: " + " ".join(properties))
+    lines.append("--BODY--")
+    symbols = sorted(automaton.alphabet, key=sort_key)
+    for q in states:
+        marks = [str(i) for i, s in enumerate(mark_sets) if q in s]
+        mark_text = " {" + " ".join(marks) + "}" if marks else ""
+        lines.append(f"State: {index[q]} {_quote(str(q))}{mark_text}")
+        for a in symbols:
+            for r in _successors(automaton, q, a):
+                lines.append(f"[{encode(a)}] {index[r]}")
+    lines.append("--END--")
+    return "\n".join(lines) + "\n"
+
+
+def _successors(automaton: OmegaAutomaton, q: State, a: Symbol) -> list[State]:
+    if isinstance(automaton, DeterministicOmegaAutomaton):
+        r = automaton.step(q, a)
+        return [] if r is None else [r]
+    return sorted(automaton.transitions.get(q, {}).get(a, ()), key=sort_key)
+
+
+def _ordered_states(automaton: OmegaAutomaton) -> list[State]:
+    return sorted(automaton.states, key=sort_key)
+
+
+def _quote(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _is_powerset_alphabet(alphabet: frozenset[Symbol]) -> list[str] | None:
+    if not all(isinstance(s, frozenset) and all(isinstance(p, str) for p in s) for s in alphabet):
+        return None
+    names: set[str] = set()
+    for symbol in alphabet:
+        assert isinstance(symbol, frozenset)
+        names |= symbol
+    aps = sorted(names)
+    if len(alphabet) != 2 ** len(aps):
+        return None
+    return aps
+
+
+def _alphabet_encoding(
+    alphabet: frozenset[Symbol],
+) -> tuple[list[str], Callable[[Symbol], str], list[str] | None]:
+    aps = _is_powerset_alphabet(alphabet)
+    if aps is not None:
+        props = aps
+
+        def encode_valuation(symbol: Symbol) -> str:
+            assert isinstance(symbol, frozenset)
+            return _cube([p in symbol for p in props])
+
+        return props, encode_valuation, None
+    symbols = sorted(alphabet, key=sort_key)
+    width = math.ceil(math.log2(len(symbols))) if len(symbols) > 1 else 0
+    code = {s: i for i, s in enumerate(symbols)}
+
+    def encode_symbol(symbol: Symbol) -> str:
+        return _cube([bool(code[symbol] >> bit & 1) for bit in range(width)])
+
+    return [f"s{i}" for i in range(width)], encode_symbol, [str(s) for s in symbols]
+
+
+def _cube(bits: Sequence[bool]) -> str:
+    if not bits:
+        return "t"
+    return "&".join(str(i) if b else f"!{i}" for i, b in enumerate(bits))
+
+
+def _parity_formula(order: str, kind: str, n: int) -> str:
+    priorities = list(range(n)) if order == "min" else list(range(n - 1, -1, -1))
+    good = 0 if kind == "even" else 1
+    text = ""
+    for p in reversed(priorities):
+        is_good = p % 2 == good
+        if not text:
+            text = f"Inf({p})" if is_good else f"Fin({p})"
+        else:
+            text = f"Inf({p}) | ({text})" if is_good else f"Fin({p}) & ({text})"
+    return text or "f"
+
+
+def _acceptance(
+    condition: Condition, states: list[State]
+) -> tuple[str | None, str, list[frozenset[State]], list[str]]:
+    """(acc-name, Acceptance formula over marks, the state set of each mark, extra headers)."""
+    if isinstance(condition, Buchi):
+        return "Buchi", "Inf(0)", [condition.accepting], []
+    if isinstance(condition, CoBuchi):
+        return "co-Buchi", "Fin(0)", [condition.rejecting], []
+    if isinstance(condition, Rabin | Streett):
+        n = len(condition.pairs)
+        sets = [s for pair in condition.pairs for s in pair]
+        if isinstance(condition, Rabin):
+            text = " | ".join(f"(Fin({2 * i})&Inf({2 * i + 1}))" for i in range(n)) or "f"
+            return f"Rabin {n}", text, sets, []
+        text = " & ".join(f"(Fin({2 * i})|Inf({2 * i + 1}))" for i in range(n)) or "t"
+        return f"Streett {n}", text, sets, []
+    if isinstance(condition, Parity):
+        prio = condition.priority_map()
+        n = max(prio.values(), default=-1) + 1
+        sets = [frozenset(q for q, p in prio.items() if p == i) for i in range(n)]
+        return (
+            f"parity {condition.order} {condition.kind} {n}",
+            _parity_formula(condition.order, condition.kind, n),
+            sets,
+            [],
+        )
+    if isinstance(condition, Muller):
+        mark = {q: i for i, q in enumerate(states)}
+        disjuncts = []
+        for s in sorted(condition.table, key=lambda t: sorted(mark[q] for q in t)):
+            atoms = [f"Inf({mark[q]})" if q in s else f"Fin({mark[q]})" for q in states]
+            disjuncts.append("(" + " & ".join(atoms) + ")")
+        return (
+            None,
+            " | ".join(disjuncts) or "f",
+            [frozenset({q}) for q in states],
+            ["omega-rm-acceptance: Muller"],
+        )
+    formula = condition.formula(frozenset(states))
+    sets = list(dict.fromkeys(formula.atoms()))
+    return None, _print_formula(formula, {s: i for i, s in enumerate(sets)}), sets, []
+
+
+def _print_formula(formula: Formula, mark: dict[frozenset[State], int]) -> str:
+    if isinstance(formula, Inf):
+        return f"Inf({mark[formula.states]})"
+    if isinstance(formula, Fin):
+        return f"Fin({mark[formula.states]})"
+    if isinstance(formula, And | Or):
+        if not formula.args:
+            return "t" if isinstance(formula, And) else "f"
+        op = " & " if isinstance(formula, And) else " | "
+        return op.join(f"({_print_formula(a, mark)})" for a in formula.args)
+    raise TypeError(f"not an Emerson-Lei formula: {formula!r}")
+
+
+# =========================================================================== reading
+
+_TOKEN = re.compile(
+    r'(?P<ws>\s+)|(?P<comment>/\*.*?\*/)|(?P<string>"(?:[^"\\]|\\.)*")'
+    r"|(?P<marker>--BODY--|--END--|--ABORT--)|(?P<header>[A-Za-z_][A-Za-z0-9_-]*:)"
+    r"|(?P<alias>@[A-Za-z0-9_-]+)|(?P<int>[0-9]+)|(?P<ident>[A-Za-z_][A-Za-z0-9_-]*)"
+    r"|(?P<punct>[!&|()\[\]{}])",
+    re.DOTALL,
+)
+
+
+@dataclass
+class _Token:
+    kind: str
+    text: str
+    line: int
+
+
+def _tokenize(text: str) -> list[_Token]:
+    tokens: list[_Token] = []
+    pos, line = 0, 1
+    while pos < len(text):
+        match = _TOKEN.match(text, pos)
+        if match is None:
+            raise HOAError(f"unexpected character {text[pos]!r}", line=line)
+        kind = match.lastgroup or ""
+        if kind not in ("ws", "comment"):
+            tokens.append(_Token(kind, match.group(), line))
+        line += match.group().count("\n")
+        pos = match.end()
+    return tokens
+
+
+def _unquote(token: _Token) -> str:
+    return re.sub(r"\\(.)", r"\1", token.text[1:-1])
+
+
+@dataclass
+class _Parsed:
+    headers: list[tuple[str, list[_Token]]] = field(default_factory=list)
+    states: dict[int, tuple[str | None, frozenset[int]]] = field(default_factory=dict)
+    edges: list[tuple[int, list[_Token], int, int]] = field(default_factory=list)
+
+
+def read_hoa(text: str) -> OmegaAutomaton:
+    """Parse HOA v1 text (one automaton, state-based acceptance, explicit labels).
+
+    The result is a :class:`DeterministicOmegaAutomaton` when the automaton has one
+    start state, no choice on any symbol and the ``deterministic`` property; otherwise
+    a :class:`NondeterministicOmegaAutomaton`. States are the HOA state names when every
+    state is named, else the state numbers.
+    """
+    tokens = _tokenize(text)
+    if not tokens:
+        raise HOAError("empty input: expected 'HOA: v1'", line=1)
+    parsed = _parse(tokens)
+    headers: dict[str, list[list[_Token]]] = {}
+    for key, values in parsed.headers:
+        headers.setdefault(key, []).append(values)
+    first = parsed.headers[0]
+    if first[0] != "HOA" or [t.text for t in first[1]] != ["v1"]:
+        raise HOAError("the first header must be 'HOA: v1'", line=tokens[0].line)
+
+    n_states = _single_int(headers, "States", default=None)
+    aps = _aps(headers)
+    aliases = {values[0].text: values[1:] for values in headers.get("Alias", []) if values}
+    alphabet, valuation_of = _alphabet(headers, aps)
+    state_ids = sorted(
+        set(parsed.states) | {e[0] for e in parsed.edges} | {e[2] for e in parsed.edges}
+    )
+    if n_states is None:
+        n_states = len(state_ids)
+    for q in state_ids:
+        if q >= n_states:
+            raise HOAError(f"state {q} is out of range (States: {n_states})")
+    all_ids = list(range(n_states))
+    names = [parsed.states.get(i, (None, frozenset()))[0] for i in all_ids]
+    if all(n is not None for n in names) and len(set(names)) == len(names):
+        label_of: dict[int, State] = {i: names[i] for i in all_ids}
+    else:
+        label_of = {i: i for i in all_ids}
+
+    transitions: dict[State, dict[Symbol, set[State]]] = {label_of[i]: {} for i in all_ids}
+    for source, label_tokens, target, line in parsed.edges:
+        expression = _LabelParser(label_tokens, aliases, len(aps), line)
+        for symbol, bits in valuation_of:
+            if expression.holds(bits):
+                transitions[label_of[source]].setdefault(symbol, set()).add(label_of[target])
+
+    starts = [
+        int(v[0].text) for v in headers.get("Start", []) if len(v) == 1 and v[0].kind == "int"
+    ]
+    if len(starts) != len(headers.get("Start", [])):
+        raise HOAError("Start: supports single states (no alternation)")
+    marks_of = {label_of[i]: parsed.states.get(i, (None, frozenset()))[1] for i in all_ids}
+    condition = _condition(headers, marks_of, [label_of[i] for i in all_ids])
+
+    properties = {t.text for values in headers.get("properties", []) for t in values}
+    deterministic = (
+        "deterministic" in properties
+        and len(starts) == 1
+        and all(len(t) <= 1 for row in transitions.values() for t in row.values())
+    )
+    if deterministic:
+        return DeterministicOmegaAutomaton(
+            states=label_of.values(),
+            alphabet=alphabet,
+            transitions={
+                q: {a: next(iter(t)) for a, t in row.items()} for q, row in transitions.items()
+            },
+            initial=label_of[starts[0]],
+            condition=condition,
+        )
+    return NondeterministicOmegaAutomaton(
+        states=label_of.values(),
+        alphabet=alphabet,
+        transitions=transitions,
+        initial=[label_of[s] for s in starts],
+        condition=condition,
+    )
+
+
+def _parse(tokens: list[_Token]) -> _Parsed:
+    parsed = _Parsed()
+    i = 0
+    while i < len(tokens) and tokens[i].kind != "marker":
+        head = tokens[i]
+        if head.kind != "header":
+            raise HOAError(f"expected a header name, got {head.text!r}", line=head.line)
+        j = i + 1
+        while j < len(tokens) and tokens[j].kind not in ("header", "marker"):
+            j += 1
+        parsed.headers.append((head.text[:-1], tokens[i + 1 : j]))
+        i = j
+    if i >= len(tokens) or tokens[i].text != "--BODY--":
+        raise HOAError("missing --BODY--", line=tokens[-1].line)
+    i += 1
+    current: int | None = None
+    while i < len(tokens):
+        tok = tokens[i]
+        if tok.text == "--END--":
+            return parsed
+        if tok.text == "--ABORT--":
+            raise HOAError("the automaton was aborted (--ABORT--)", line=tok.line)
+        if tok.kind == "header" and tok.text == "State:":
+            i += 1
+            if i >= len(tokens) or tokens[i].kind != "int":
+                raise HOAError("State: needs a state number", line=tok.line)
+            current = int(tokens[i].text)
+            i += 1
+            if current in parsed.states:
+                raise HOAError(f"state {current} is defined twice", line=tok.line)
+            name = None
+            if i < len(tokens) and tokens[i].kind == "string":
+                name = _unquote(tokens[i])
+                i += 1
+            marks, i = _marks(tokens, i)
+            parsed.states[current] = (name, marks)
+            continue
+        if tok.text == "[":
+            if current is None:
+                raise HOAError("an edge before the first State:", line=tok.line)
+            j = i + 1
+            while j < len(tokens) and tokens[j].text != "]":
+                j += 1
+            if j >= len(tokens):
+                raise HOAError("unterminated label '['", line=tok.line)
+            label = tokens[i + 1 : j]
+            j += 1
+            if j >= len(tokens) or tokens[j].kind != "int":
+                raise HOAError("an edge needs a target state number", line=tok.line)
+            target = int(tokens[j].text)
+            j += 1
+            if j < len(tokens) and tokens[j].text == "&":
+                raise HOAError("alternating automata are not supported", line=tokens[j].line)
+            edge_marks, j = _marks(tokens, j)
+            if edge_marks:
+                raise HOAError("transition-based acceptance marks are not supported", line=tok.line)
+            parsed.edges.append((current, label, target, tok.line))
+            i = j
+            continue
+        if tok.kind == "int":
+            raise HOAError("implicit labels are not supported; use [label] edges", line=tok.line)
+        raise HOAError(f"unexpected {tok.text!r} in the body", line=tok.line)
+    raise HOAError("missing --END--", line=tokens[-1].line)
+
+
+def _marks(tokens: list[_Token], i: int) -> tuple[frozenset[int], int]:
+    if i < len(tokens) and tokens[i].text == "{":
+        j = i + 1
+        marks: set[int] = set()
+        while j < len(tokens) and tokens[j].kind == "int":
+            marks.add(int(tokens[j].text))
+            j += 1
+        if j >= len(tokens) or tokens[j].text != "}":
+            raise HOAError("unterminated acceptance set '{'", line=tokens[i].line)
+        return frozenset(marks), j + 1
+    return frozenset(), i
+
+
+def _single_int(
+    headers: dict[str, list[list[_Token]]], key: str, default: int | None
+) -> int | None:
+    if key not in headers:
+        return default
+    values = headers[key][0]
+    if len(values) != 1 or values[0].kind != "int":
+        raise HOAError(f"{key}: needs one number", line=values[0].line if values else None)
+    return int(values[0].text)
+
+
+def _aps(headers: dict[str, list[list[_Token]]]) -> list[str]:
+    if "AP" not in headers:
+        return []
+    values = headers["AP"][0]
+    if not values or values[0].kind != "int":
+        raise HOAError("AP: needs a count", line=values[0].line if values else None)
+    names = [_unquote(t) for t in values[1:] if t.kind == "string"]
+    if len(names) != int(values[0].text) or len(names) != len(values) - 1:
+        raise HOAError(f"AP: announces {values[0].text} propositions", line=values[0].line)
+    return names
+
+
+def _alphabet(
+    headers: dict[str, list[list[_Token]]], aps: list[str]
+) -> tuple[frozenset[Symbol], list[tuple[Symbol, tuple[bool, ...]]]]:
+    valuations = list(itertools.product((False, True), repeat=len(aps)))
+    if "omega-rm-alphabet" in headers:
+        symbols = [_unquote(t) for t in headers["omega-rm-alphabet"][0]]
+        width = len(aps)
+        if len(symbols) > 2**width:
+            raise HOAError(f"omega-rm-alphabet: {len(symbols)} symbols in {width} propositions")
+        coded: list[tuple[Symbol, tuple[bool, ...]]] = [
+            (s, tuple(bool(code >> bit & 1) for bit in range(width)))
+            for code, s in enumerate(symbols)
+        ]
+        return frozenset(symbols), coded
+    pairs: list[tuple[Symbol, tuple[bool, ...]]] = [
+        (frozenset(p for p, v in zip(aps, bits, strict=True) if v), bits) for bits in valuations
+    ]
+    return frozenset(s for s, _ in pairs), pairs
+
+
+class _LabelParser:
+    """Evaluates a label expression over proposition indices and aliases."""
+
+    def __init__(
+        self, tokens: list[_Token], aliases: dict[str, list[_Token]], n_aps: int, line: int
+    ):
+        self.tokens, self.aliases, self.n_aps, self.line = tokens, aliases, n_aps, line
+        self._cache: dict[tuple[bool, ...], bool] = {}
+
+    def holds(self, bits: tuple[bool, ...]) -> bool:
+        if bits not in self._cache:
+            value, rest = self._or(self.tokens, bits, 0)
+            if rest != len(self.tokens):
+                raise HOAError(f"unexpected {self.tokens[rest].text!r} in a label", line=self.line)
+            self._cache[bits] = value
+        return self._cache[bits]
+
+    def _or(self, toks: list[_Token], bits: tuple[bool, ...], i: int) -> tuple[bool, int]:
+        value, i = self._and(toks, bits, i)
+        while i < len(toks) and toks[i].text == "|":
+            right, i = self._and(toks, bits, i + 1)
+            value = value or right
+        return value, i
+
+    def _and(self, toks: list[_Token], bits: tuple[bool, ...], i: int) -> tuple[bool, int]:
+        value, i = self._not(toks, bits, i)
+        while i < len(toks) and toks[i].text == "&":
+            right, i = self._not(toks, bits, i + 1)
+            value = value and right
+        return value, i
+
+    def _not(self, toks: list[_Token], bits: tuple[bool, ...], i: int) -> tuple[bool, int]:
+        if i >= len(toks):
+            raise HOAError("a label ends too early", line=self.line)
+        tok = toks[i]
+        if tok.text == "!":
+            value, i = self._not(toks, bits, i + 1)
+            return not value, i
+        if tok.text == "(":
+            value, i = self._or(toks, bits, i + 1)
+            if i >= len(toks) or toks[i].text != ")":
+                raise HOAError("missing ')' in a label", line=self.line)
+            return value, i + 1
+        if tok.text in ("t", "f"):
+            return tok.text == "t", i + 1
+        if tok.kind == "int":
+            index = int(tok.text)
+            if index >= self.n_aps:
+                raise HOAError(
+                    f"proposition {index} is out of range (AP: {self.n_aps})", line=self.line
+                )
+            return bits[index], i + 1
+        if tok.kind == "alias":
+            if tok.text not in self.aliases:
+                raise HOAError(f"unknown alias {tok.text}", line=self.line)
+            value, _ = self._or(self.aliases[tok.text], bits, 0)
+            return value, i + 1
+        raise HOAError(f"unexpected {tok.text!r} in a label", line=self.line)
+
+
+def _condition(
+    headers: dict[str, list[list[_Token]]],
+    marks_of: dict[State, frozenset[int]],
+    states: list[State],
+) -> Condition:
+    if "Acceptance" not in headers:
+        raise HOAError("missing Acceptance: header")
+    values = headers["Acceptance"][0]
+    if not values or values[0].kind != "int":
+        raise HOAError("Acceptance: needs a count of sets", line=values[0].line if values else None)
+    n_sets = int(values[0].text)
+    formula_tokens = values[1:]
+    formula_text = "".join(t.text for t in formula_tokens)
+    sets = [frozenset(q for q, m in marks_of.items() if i in m) for i in range(n_sets)]
+    for q, m in marks_of.items():
+        for i in m:
+            if i >= n_sets:
+                raise HOAError(f"state {q!r} has mark {i}, but Acceptance declares {n_sets} sets")
+    expression = _AcceptanceParser(formula_tokens, sets, frozenset(states)).parse()
+    acc_name = [t.text for t in headers.get("acc-name", [[]])[0]]
+    named = _named_condition(acc_name, formula_text, sets, frozenset(states))
+    if named is not None:
+        return named
+    if [t.text for t in headers.get("omega-rm-acceptance", [[]])[0]] == ["Muller"]:
+        table = []
+        for _fin, infs in expression.dnf():
+            table.append(frozenset().union(*infs))
+        return Muller(table)
+    return EmersonLei(expression)
+
+
+def _named_condition(
+    acc_name: list[str], formula_text: str, sets: list[frozenset[State]], states: frozenset[State]
+) -> Condition | None:
+    if not acc_name:
+        return None
+    kind, params = acc_name[0], acc_name[1:]
+    if kind == "Buchi" and formula_text == "Inf(0)":
+        return Buchi(sets[0])
+    if kind == "co-Buchi" and formula_text == "Fin(0)":
+        return CoBuchi(sets[0])
+    if kind in ("Rabin", "Streett") and len(params) == 1 and params[0].isdigit():
+        n = int(params[0])
+        pairs = [(sets[2 * i], sets[2 * i + 1]) for i in range(n)]
+        if kind == "Rabin":
+            expected = "|".join(f"(Fin({2 * i})&Inf({2 * i + 1}))" for i in range(n)) or "f"
+            return Rabin(pairs) if expected == formula_text else None
+        expected = "&".join(f"(Fin({2 * i})|Inf({2 * i + 1}))" for i in range(n)) or "t"
+        return Streett(pairs) if expected == formula_text else None
+    if kind == "parity" and len(params) == 3 and params[2].isdigit():
+        order, parity, n = params[0], params[1], int(params[2])
+        if order not in ("min", "max") or parity not in ("even", "odd"):
+            return None
+        if _parity_formula(order, parity, n).replace(" ", "") != formula_text:
+            return None
+        priorities: dict[State, int] = {}
+        for q in states:
+            own = [i for i, s in enumerate(sets) if q in s]
+            if len(own) != 1:
+                return None
+            priorities[q] = own[0]
+        return Parity(priorities, order=order, kind=parity)  # type: ignore[arg-type]
+    return None
+
+
+class _AcceptanceParser:
+    def __init__(
+        self, tokens: list[_Token], sets: list[frozenset[State]], states: frozenset[State]
+    ):
+        self.tokens, self.sets, self.states, self.i = tokens, sets, states, 0
+
+    def parse(self) -> Formula:
+        formula = self._or()
+        if self.i != len(self.tokens):
+            tok = self.tokens[self.i]
+            raise HOAError(f"unexpected {tok.text!r} in Acceptance", line=tok.line)
+        return formula
+
+    def _peek(self) -> str | None:
+        return self.tokens[self.i].text if self.i < len(self.tokens) else None
+
+    def _or(self) -> Formula:
+        args = [self._and()]
+        while self._peek() == "|":
+            self.i += 1
+            args.append(self._and())
+        return args[0] if len(args) == 1 else Or(tuple(args))
+
+    def _and(self) -> Formula:
+        args = [self._atom()]
+        while self._peek() == "&":
+            self.i += 1
+            args.append(self._atom())
+        return args[0] if len(args) == 1 else And(tuple(args))
+
+    def _atom(self) -> Formula:
+        if self.i >= len(self.tokens):
+            raise HOAError("Acceptance ends too early")
+        tok = self.tokens[self.i]
+        self.i += 1
+        if tok.text == "t":
+            return TRUE
+        if tok.text == "f":
+            return FALSE
+        if tok.text == "(":
+            inner = self._or()
+            if self._peek() != ")":
+                raise HOAError("missing ')' in Acceptance", line=tok.line)
+            self.i += 1
+            return inner
+        if tok.text in ("Inf", "Fin"):
+            parts = [t.text for t in self.tokens[self.i : self.i + 4]]
+            negated = len(parts) > 1 and parts[1] == "!"
+            expected = 4 if negated else 3
+            chunk = self.tokens[self.i : self.i + expected]
+            if (
+                len(chunk) != expected
+                or chunk[0].text != "("
+                or chunk[-1].text != ")"
+                or chunk[-2].kind != "int"
+            ):
+                raise HOAError(f"malformed {tok.text}(...)", line=tok.line)
+            index = int(chunk[-2].text)
+            if index >= len(self.sets):
+                raise HOAError(f"acceptance set {index} is not declared", line=tok.line)
+            self.i += expected
+            members = self.states - self.sets[index] if negated else self.sets[index]
+            return Inf(members) if tok.text == "Inf" else Fin(members)
+        raise HOAError(f"unexpected {tok.text!r} in Acceptance", line=tok.line)

@@ -1,0 +1,418 @@
+"""Deterministic and nondeterministic omega-automata with any acceptance condition."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Hashable, Iterable, Iterator, Mapping
+from functools import cached_property
+
+import networkx as nx
+
+from automata._base import (
+    Frozen,
+    fresh_state,
+    require_lasso,
+    require_state,
+    require_symbol,
+    sort_key,
+)
+from automata._cycles import find_accepting_cycle, reachable
+from automata.acceptance import Condition, Muller, Parity
+from automata.errors import ConversionError, InvalidConditionError, InvalidStateError
+from automata.words import Lasso
+
+State = Hashable
+Symbol = Hashable
+
+#: Largest strongly connected component whose sub-cycles are enumerated exactly.
+MAX_ENUMERATED_SCC = 14
+
+
+class _OmegaAutomaton(Frozen):
+    states: frozenset[State]
+    alphabet: frozenset[Symbol]
+    condition: Condition
+
+    def _validate_condition(self) -> None:
+        for q in self.condition.states():
+            if q not in self.states:
+                raise InvalidStateError(
+                    f"the {type(self.condition).__name__} condition names unknown state {q!r}"
+                )
+        if isinstance(self.condition, Parity):
+            missing = self.states - self.condition.states()
+            if missing:
+                q = min(missing, key=sort_key)
+                raise InvalidConditionError(f"state {q!r} has no parity priority")
+
+    @cached_property
+    def graph(self) -> nx.DiGraph[State]:
+        """States as nodes; each edge carries one symbol that takes it (``symbol``)."""
+        g: nx.DiGraph[State] = nx.DiGraph()
+        g.add_nodes_from(self.states)
+        for q, a, r in self.edges():
+            if not g.has_edge(q, r):
+                g.add_edge(q, r, symbol=a)
+        return g
+
+    def edges(self) -> Iterator[tuple[State, Symbol, State]]:
+        raise NotImplementedError
+
+    def initial_states(self) -> frozenset[State]:
+        raise NotImplementedError
+
+    def reachable_states(self) -> frozenset[State]:
+        return frozenset(reachable(self.graph, self.initial_states()))
+
+    def find_accepted(self) -> Lasso | None:
+        """An accepted lasso, or ``None`` when the language is empty (SCC-based)."""
+        witness = find_accepting_cycle(
+            self.graph, self.initial_states(), lambda n: n, self.condition
+        )
+        if witness is None:
+            return None
+        path, cycle = witness
+        g = self.graph
+        walk = [*path, *cycle, cycle[0]]
+        symbols = [g.edges[u, v]["symbol"] for u, v in itertools.pairwise(walk)]
+        return Lasso(symbols[: len(path)], symbols[len(path) :])
+
+    def is_empty(self) -> bool:
+        return self.find_accepted() is None
+
+    def realizable_inf_sets(self) -> frozenset[frozenset[State]]:
+        """Every set of states that is the inf-set of some run from an initial state.
+
+        These are the reachable state sets that are strongly connected through their
+        own transitions. Enumerated exactly per SCC; an SCC larger than
+        ``MAX_ENUMERATED_SCC`` states raises :class:`ConversionError`.
+        """
+        g = self.graph.subgraph(self.reachable_states())
+        found: set[frozenset[State]] = set()
+        for component in nx.strongly_connected_components(g):
+            members = sorted(component, key=sort_key)
+            if len(members) > MAX_ENUMERATED_SCC:
+                raise ConversionError(
+                    f"an SCC of {len(members)} states is too large to enumerate its "
+                    f"sub-cycles (limit {MAX_ENUMERATED_SCC}); convert to parity instead"
+                )
+            for size in range(1, len(members) + 1):
+                for subset in itertools.combinations(members, size):
+                    sub = g.subgraph(subset)
+                    if size == 1:
+                        if sub.has_edge(subset[0], subset[0]):
+                            found.add(frozenset(subset))
+                    elif nx.is_strongly_connected(sub):
+                        found.add(frozenset(subset))
+        return frozenset(found)
+
+
+class DeterministicOmegaAutomaton(_OmegaAutomaton):
+    """A deterministic omega-automaton; missing transitions reject (the run dies).
+
+    ``transitions[q][a]`` is the successor of ``q`` on ``a``.
+    """
+
+    def __init__(
+        self,
+        *,
+        states: Iterable[State],
+        alphabet: Iterable[Symbol],
+        transitions: Mapping[State, Mapping[Symbol, State]],
+        initial: State,
+        condition: Condition,
+    ) -> None:
+        self.states = frozenset(states)
+        self.alphabet = frozenset(alphabet)
+        self.initial = initial
+        self.condition = condition
+        require_state(self.states, initial, "initial state")
+        table: dict[State, dict[Symbol, State]] = {}
+        for q, row in transitions.items():
+            require_state(self.states, q, "transition source")
+            for a, r in row.items():
+                require_symbol(self.alphabet, a, f"transition from {q!r}")
+                require_state(self.states, r, f"transition {q!r} --{a!r}-->")
+            table[q] = dict(row)
+        self.transitions: Mapping[State, Mapping[Symbol, State]] = table
+        self._validate_condition()
+        self._freeze()
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, DeterministicOmegaAutomaton):
+            return NotImplemented
+        return (
+            self.states == other.states
+            and self.alphabet == other.alphabet
+            and self.initial == other.initial
+            and self.condition == other.condition
+            and _nonempty_rows(self.transitions) == _nonempty_rows(other.transitions)
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.states, self.alphabet, self.initial, self.condition))
+
+    def __repr__(self) -> str:
+        return (
+            f"DeterministicOmegaAutomaton({len(self.states)} states, "
+            f"{len(self.alphabet)} symbols, {self.condition!r})"
+        )
+
+    def edges(self) -> Iterator[tuple[State, Symbol, State]]:
+        for q, row in self.transitions.items():
+            for a, r in row.items():
+                yield q, a, r
+
+    def initial_states(self) -> frozenset[State]:
+        return frozenset({self.initial})
+
+    def step(self, state: State, symbol: Symbol) -> State | None:
+        return self.transitions.get(state, {}).get(symbol)
+
+    def is_complete(self) -> bool:
+        return all(a in self.transitions.get(q, {}) for q in self.states for a in self.alphabet)
+
+    def run(self, word: Lasso) -> Lasso | None:
+        """The run on ``word`` as a lasso of states (state before each symbol), or
+        ``None`` when a transition is missing."""
+        require_lasso(self.alphabet, word.prefix, word.cycle)
+        states: list[State] = []
+        q: State | None = self.initial
+        for a in word.prefix:
+            states.append(q)
+            q = self.step(q, a)
+            if q is None:
+                return None
+        first_seen: dict[State, int] = {}
+        cycle = word.cycle
+        while q not in first_seen:
+            first_seen[q] = len(states)
+            for a in cycle:
+                states.append(q)
+                q = self.step(q, a)
+                if q is None:
+                    return None
+        loop_start = first_seen[q]
+        return Lasso(states[:loop_start], states[loop_start:])
+
+    def inf_set(self, word: Lasso) -> frozenset[State] | None:
+        """The states the run on ``word`` visits infinitely often (``None``: no run)."""
+        run = self.run(word)
+        return None if run is None else run.infinity_set()
+
+    def accepts(self, word: Lasso) -> bool:
+        inf = self.inf_set(word)
+        return inf is not None and self.condition.accepts(inf)
+
+    def with_condition(self, condition: Condition) -> DeterministicOmegaAutomaton:
+        return DeterministicOmegaAutomaton(
+            states=self.states,
+            alphabet=self.alphabet,
+            transitions=self.transitions,
+            initial=self.initial,
+            condition=condition,
+        )
+
+    def complete(self, sink: State | None = None) -> DeterministicOmegaAutomaton:
+        """The same language with every transition defined, via a rejecting sink."""
+        if self.is_complete():
+            return self
+        sink = fresh_state(self.states) if sink is None else sink
+        if sink in self.states:
+            raise InvalidStateError(f"sink state {sink!r} already exists")
+        table = {q: dict(self.transitions.get(q, {})) for q in self.states}
+        table[sink] = {}
+        for row in table.values():
+            for a in self.alphabet:
+                row.setdefault(a, sink)
+        return DeterministicOmegaAutomaton(
+            states=self.states | {sink},
+            alphabet=self.alphabet,
+            transitions=table,
+            initial=self.initial,
+            condition=self.condition.with_rejecting_sink(sink),
+        )
+
+    def complement(self) -> DeterministicOmegaAutomaton:
+        """The automaton of the complement language, by the dual condition.
+
+        Muller stays Muller (the complement table over the realisable inf-sets); when
+        those are too many to enumerate, the dual is an Emerson-Lei condition.
+        """
+        full = self.complete()
+        if isinstance(full.condition, Muller):
+            try:
+                realizable = full.realizable_inf_sets()
+            except ConversionError:
+                return full.with_condition(full.condition.dual(full.states))
+            return full.with_condition(Muller(realizable - full.condition.table))
+        return full.with_condition(full.condition.dual(full.states))
+
+    def to_nondeterministic(self) -> NondeterministicOmegaAutomaton:
+        return NondeterministicOmegaAutomaton(
+            states=self.states,
+            alphabet=self.alphabet,
+            transitions={
+                q: {a: {r} for a, r in row.items()} for q, row in self.transitions.items()
+            },
+            initial={self.initial},
+            condition=self.condition,
+        )
+
+    def rename_states(self, mapping: Mapping[State, State]) -> DeterministicOmegaAutomaton:
+        """The same automaton with each state ``q`` called ``mapping[q]`` (injective)."""
+        if len(set(mapping[q] for q in self.states)) != len(self.states):
+            raise InvalidStateError("state renaming must be injective")
+        return DeterministicOmegaAutomaton(
+            states=[mapping[q] for q in self.states],
+            alphabet=self.alphabet,
+            transitions={
+                mapping[q]: {a: mapping[r] for a, r in row.items()}
+                for q, row in self.transitions.items()
+            },
+            initial=mapping[self.initial],
+            condition=self.condition.rename(mapping),
+        )
+
+    # Conversions live in automata.convert; these are the shortcuts.
+    def to_muller(self) -> DeterministicOmegaAutomaton:
+        from automata.convert import to_muller
+
+        return to_muller(self)
+
+    def to_parity(self) -> DeterministicOmegaAutomaton:
+        from automata.convert import to_parity
+
+        return to_parity(self)
+
+    def to_rabin(self) -> DeterministicOmegaAutomaton:
+        from automata.convert import to_rabin
+
+        return to_rabin(self)
+
+    def to_streett(self) -> DeterministicOmegaAutomaton:
+        from automata.convert import to_streett
+
+        return to_streett(self)
+
+
+class NondeterministicOmegaAutomaton(_OmegaAutomaton):
+    """A nondeterministic omega-automaton (Büchi is the usual condition).
+
+    ``transitions[q][a]`` is the set of successors of ``q`` on ``a``; a word is
+    accepted iff some run from some initial state satisfies the condition.
+    """
+
+    def __init__(
+        self,
+        *,
+        states: Iterable[State],
+        alphabet: Iterable[Symbol],
+        transitions: Mapping[State, Mapping[Symbol, Iterable[State]]],
+        initial: Iterable[State],
+        condition: Condition,
+    ) -> None:
+        self.states = frozenset(states)
+        self.alphabet = frozenset(alphabet)
+        self.initial = frozenset(initial)
+        self.condition = condition
+        for q in self.initial:
+            require_state(self.states, q, "initial state")
+        table: dict[State, dict[Symbol, frozenset[State]]] = {}
+        for q, row in transitions.items():
+            require_state(self.states, q, "transition source")
+            table[q] = {}
+            for a, targets in row.items():
+                require_symbol(self.alphabet, a, f"transition from {q!r}")
+                succ = frozenset(targets)
+                for r in succ:
+                    require_state(self.states, r, f"transition {q!r} --{a!r}-->")
+                if succ:
+                    table[q][a] = succ
+        self.transitions: Mapping[State, Mapping[Symbol, frozenset[State]]] = table
+        self._validate_condition()
+        self._freeze()
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, NondeterministicOmegaAutomaton):
+            return NotImplemented
+        return (
+            self.states == other.states
+            and self.alphabet == other.alphabet
+            and self.initial == other.initial
+            and self.condition == other.condition
+            and _nonempty_rows(self.transitions) == _nonempty_rows(other.transitions)
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.states, self.alphabet, self.initial, self.condition))
+
+    def __repr__(self) -> str:
+        return (
+            f"NondeterministicOmegaAutomaton({len(self.states)} states, "
+            f"{len(self.alphabet)} symbols, {self.condition!r})"
+        )
+
+    def edges(self) -> Iterator[tuple[State, Symbol, State]]:
+        for q, row in self.transitions.items():
+            for a, targets in row.items():
+                for r in targets:
+                    yield q, a, r
+
+    def initial_states(self) -> frozenset[State]:
+        return self.initial
+
+    def is_deterministic(self) -> bool:
+        return len(self.initial) == 1 and all(
+            len(t) <= 1 for row in self.transitions.values() for t in row.values()
+        )
+
+    def to_deterministic(self) -> DeterministicOmegaAutomaton:
+        """The same automaton as a deterministic one, if it is (no determinisation)."""
+        if not self.is_deterministic():
+            raise ConversionError(
+                "the automaton is nondeterministic; determinising Büchi automata "
+                "(Safra) is not implemented"
+            )
+        return DeterministicOmegaAutomaton(
+            states=self.states,
+            alphabet=self.alphabet,
+            transitions={
+                q: {a: next(iter(t)) for a, t in row.items()} for q, row in self.transitions.items()
+            },
+            initial=next(iter(self.initial)),
+            condition=self.condition,
+        )
+
+    def accepts(self, word: Lasso) -> bool:
+        """Decided on the product of the automaton with the lasso's positions."""
+        require_lasso(self.alphabet, word.prefix, word.cycle)
+        n_prefix, n_cycle = len(word.prefix), len(word.cycle)
+
+        def next_position(i: int) -> int:
+            return i + 1 if i + 1 < n_prefix + n_cycle else n_prefix
+
+        product: nx.DiGraph[Hashable] = nx.DiGraph()
+        sources = [(q, 0) for q in self.initial]
+        product.add_nodes_from(sources)
+        stack = list(sources)
+        while stack:
+            q, i = node = stack.pop()
+            for r in self.transitions.get(q, {}).get(word[i], ()):
+                succ = (r, next_position(i))
+                if succ not in product:
+                    stack.append(succ)
+                product.add_edge(node, succ)
+        return find_accepting_cycle(product, sources, _first, self.condition) is not None
+
+
+def _first(node: Hashable) -> Hashable:
+    assert isinstance(node, tuple)
+    first: Hashable = node[0]
+    return first
+
+
+def _nonempty_rows(
+    table: Mapping[State, Mapping[Symbol, object]],
+) -> dict[State, dict[Symbol, object]]:
+    return {q: dict(row) for q, row in table.items() if row}

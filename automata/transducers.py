@@ -1,0 +1,239 @@
+"""Mealy machines (output on transitions) and Moore machines (output on states)."""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Iterable, Mapping
+
+from automata._base import Frozen, require_state, require_symbol, require_word, sort_key
+from automata.errors import IncompleteError, InvalidSymbolError, NondeterminismError
+
+State = Hashable
+Symbol = Hashable
+Output = Hashable
+
+
+class Mealy(Frozen):
+    """``transitions[q][a] == (next_state, output)``."""
+
+    def __init__(
+        self,
+        *,
+        states: Iterable[State],
+        input_alphabet: Iterable[Symbol],
+        output_alphabet: Iterable[Output],
+        transitions: Mapping[State, Mapping[Symbol, tuple[State, Output]]],
+        initial: State,
+    ) -> None:
+        self.states: frozenset[State] = frozenset(states)
+        self.input_alphabet: frozenset[Symbol] = frozenset(input_alphabet)
+        self.output_alphabet: frozenset[Output] = frozenset(output_alphabet)
+        self.initial = initial
+        require_state(self.states, initial, "initial state")
+        table: dict[State, dict[Symbol, tuple[State, Output]]] = {}
+        for q, row in transitions.items():
+            require_state(self.states, q, "transition source")
+            for a, (r, out) in row.items():
+                require_symbol(self.input_alphabet, a, f"transition from {q!r}")
+                require_state(self.states, r, f"transition {q!r} --{a!r}-->")
+                if out not in self.output_alphabet:
+                    raise InvalidSymbolError(
+                        f"transition {q!r} --{a!r}-->: output {out!r} is not in the output alphabet"
+                    )
+            if row:
+                table[q] = dict(row)
+        self.transitions: Mapping[State, Mapping[Symbol, tuple[State, Output]]] = table
+        self._freeze()
+
+    @classmethod
+    def from_transitions(
+        cls,
+        *,
+        transitions: Iterable[tuple[State, Symbol, State, Output]],
+        initial: State,
+        states: Iterable[State] = (),
+        input_alphabet: Iterable[Symbol] = (),
+        output_alphabet: Iterable[Output] = (),
+    ) -> Mealy:
+        """Build from ``(source, symbol, target, output)`` rows; two rows for one
+        ``(source, symbol)`` raise :class:`NondeterminismError`."""
+        table: dict[State, dict[Symbol, tuple[State, Output]]] = {}
+        all_states = set(states) | {initial}
+        inputs, outputs = set(input_alphabet), set(output_alphabet)
+        for q, a, r, out in transitions:
+            row = table.setdefault(q, {})
+            if a in row and row[a] != (r, out):
+                raise NondeterminismError(
+                    f"state {q!r} has two transitions on {a!r}: to {row[a][0]!r} / "
+                    f"{row[a][1]!r} and to {r!r} / {out!r}"
+                )
+            row[a] = (r, out)
+            all_states |= {q, r}
+            inputs.add(a)
+            outputs.add(out)
+        return cls(
+            states=all_states,
+            input_alphabet=inputs,
+            output_alphabet=outputs,
+            transitions=table,
+            initial=initial,
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Mealy):
+            return NotImplemented
+        return (
+            self.states == other.states
+            and self.input_alphabet == other.input_alphabet
+            and self.output_alphabet == other.output_alphabet
+            and self.initial == other.initial
+            and self.transitions == other.transitions
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.states, self.input_alphabet, self.initial))
+
+    def __repr__(self) -> str:
+        return f"Mealy({len(self.states)} states, {len(self.input_alphabet)} inputs)"
+
+    def missing_transitions(self) -> list[tuple[State, Symbol]]:
+        """Every ``(state, symbol)`` without a transition, in a stable order."""
+        return [
+            (q, a)
+            for q in sorted(self.states, key=sort_key)
+            for a in sorted(self.input_alphabet, key=sort_key)
+            if a not in self.transitions.get(q, {})
+        ]
+
+    def is_complete(self) -> bool:
+        return not self.missing_transitions()
+
+    def require_complete(self) -> None:
+        """Raise :class:`IncompleteError` naming the first missing transition."""
+        missing = self.missing_transitions()
+        if missing:
+            q, a = missing[0]
+            raise IncompleteError(
+                f"state {q!r} has no transition on {a!r} ({len(missing)} missing in all)"
+            )
+
+    def step(self, state: State, symbol: Symbol) -> tuple[State, Output]:
+        try:
+            return self.transitions[state][symbol]
+        except KeyError:
+            raise IncompleteError(f"state {state!r} has no transition on {symbol!r}") from None
+
+    def transduce(self, word: Iterable[Symbol]) -> tuple[Output, ...]:
+        """One output per input symbol."""
+        symbols = tuple(word)
+        require_word(self.input_alphabet, symbols)
+        q, outputs = self.initial, []
+        for a in symbols:
+            q, out = self.step(q, a)
+            outputs.append(out)
+        return tuple(outputs)
+
+
+class Moore(Frozen):
+    """``transitions[q][a]`` is the next state; ``outputs[q]`` the output of ``q``."""
+
+    def __init__(
+        self,
+        *,
+        states: Iterable[State],
+        input_alphabet: Iterable[Symbol],
+        output_alphabet: Iterable[Output],
+        transitions: Mapping[State, Mapping[Symbol, State]],
+        outputs: Mapping[State, Output],
+        initial: State,
+    ) -> None:
+        self.states: frozenset[State] = frozenset(states)
+        self.input_alphabet: frozenset[Symbol] = frozenset(input_alphabet)
+        self.output_alphabet: frozenset[Output] = frozenset(output_alphabet)
+        self.initial = initial
+        require_state(self.states, initial, "initial state")
+        for q in self.states:
+            if q not in outputs:
+                raise IncompleteError(f"state {q!r} has no output")
+        for q, out in outputs.items():
+            require_state(self.states, q, "output of")
+            if out not in self.output_alphabet:
+                raise InvalidSymbolError(
+                    f"state {q!r}: output {out!r} is not in the output alphabet"
+                )
+        table: dict[State, dict[Symbol, State]] = {}
+        for q, row in transitions.items():
+            require_state(self.states, q, "transition source")
+            for a, r in row.items():
+                require_symbol(self.input_alphabet, a, f"transition from {q!r}")
+                require_state(self.states, r, f"transition {q!r} --{a!r}-->")
+            if row:
+                table[q] = dict(row)
+        self.transitions: Mapping[State, Mapping[Symbol, State]] = table
+        self.outputs: Mapping[State, Output] = dict(outputs)
+        self._freeze()
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Moore):
+            return NotImplemented
+        return (
+            self.states == other.states
+            and self.input_alphabet == other.input_alphabet
+            and self.output_alphabet == other.output_alphabet
+            and self.initial == other.initial
+            and self.transitions == other.transitions
+            and self.outputs == other.outputs
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.states, self.input_alphabet, self.initial))
+
+    def __repr__(self) -> str:
+        return f"Moore({len(self.states)} states, {len(self.input_alphabet)} inputs)"
+
+    def missing_transitions(self) -> list[tuple[State, Symbol]]:
+        return [
+            (q, a)
+            for q in sorted(self.states, key=sort_key)
+            for a in sorted(self.input_alphabet, key=sort_key)
+            if a not in self.transitions.get(q, {})
+        ]
+
+    def is_complete(self) -> bool:
+        return not self.missing_transitions()
+
+    def require_complete(self) -> None:
+        missing = self.missing_transitions()
+        if missing:
+            q, a = missing[0]
+            raise IncompleteError(
+                f"state {q!r} has no transition on {a!r} ({len(missing)} missing in all)"
+            )
+
+    def transduce(self, word: Iterable[Symbol]) -> tuple[Output, ...]:
+        """The outputs of the states visited: ``len(word) + 1`` of them, the initial
+        state's first."""
+        symbols = tuple(word)
+        require_word(self.input_alphabet, symbols)
+        q = self.initial
+        result = [self.outputs[q]]
+        for a in symbols:
+            try:
+                q = self.transitions[q][a]
+            except KeyError:
+                raise IncompleteError(f"state {q!r} has no transition on {a!r}") from None
+            result.append(self.outputs[q])
+        return tuple(result)
+
+    def to_mealy(self) -> Mealy:
+        """The Mealy machine that outputs, on each transition, its target's output;
+        ``to_mealy().transduce(w) == transduce(w)[1:]``."""
+        return Mealy(
+            states=self.states,
+            input_alphabet=self.input_alphabet,
+            output_alphabet=self.output_alphabet,
+            transitions={
+                q: {a: (r, self.outputs[r]) for a, r in row.items()}
+                for q, row in self.transitions.items()
+            },
+            initial=self.initial,
+        )

@@ -1,0 +1,1 @@
+"""omega-rm: gantry (work in progress)."""

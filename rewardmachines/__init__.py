@@ -1,0 +1,1 @@
+"""omega-rm: rewardmachines (work in progress)."""

@@ -1,0 +1,1 @@
+"""omega-rm: rl (work in progress)."""

@@ -1,0 +1,107 @@
+import pytest
+from hypothesis import given, settings
+
+from automata import (
+    Buchi,
+    DeterministicOmegaAutomaton,
+    EmersonLei,
+    HOAError,
+    NondeterministicOmegaAutomaton,
+    Parity,
+    Rabin,
+    parse_lasso,
+    read_hoa,
+    write_hoa,
+)
+from tests.strategies import deterministic_automata, nondeterministic_buchi
+
+
+@settings(max_examples=150)
+@given(deterministic_automata())
+def test_round_trip_deterministic(automaton: DeterministicOmegaAutomaton) -> None:
+    assert read_hoa(write_hoa(automaton)) == automaton
+
+
+@settings(max_examples=80)
+@given(nondeterministic_buchi())
+def test_round_trip_nondeterministic(automaton: NondeterministicOmegaAutomaton) -> None:
+    assert read_hoa(write_hoa(automaton)) == automaton
+
+
+def test_powerset_alphabet_uses_propositions() -> None:
+    v = [frozenset(), frozenset({"p"}), frozenset({"q"}), frozenset({"p", "q"})]
+    automaton = DeterministicOmegaAutomaton(
+        states={"s", "t"},
+        alphabet=v,
+        transitions={"s": {x: ("t" if "p" in x else "s") for x in v}, "t": {x: "s" for x in v}},
+        initial="s",
+        condition=Parity({"s": 1, "t": 2}, order="max", kind="even"),
+    )
+    text = write_hoa(automaton)
+    assert 'AP: 2 "p" "q"' in text
+    assert "acc-name: parity max even 3" in text
+    assert read_hoa(text) == automaton
+
+
+SPOT_STYLE = """HOA: v1
+name: "GFa"
+States: 2
+Start: 0
+AP: 1 "a"
+acc-name: Buchi
+Acceptance: 1 Inf(0)
+properties: trans-labels explicit-labels state-acc complete deterministic
+--BODY--
+State: 0
+[!0] 0
+[0] 1
+State: 1 {0}
+[!0] 0
+[0] 1
+--END--
+"""
+
+
+def test_reads_a_spot_style_file() -> None:
+    automaton = read_hoa(SPOT_STYLE)
+    assert isinstance(automaton, DeterministicOmegaAutomaton)
+    assert automaton.condition == Buchi({1})
+    a, none = frozenset({"a"}), frozenset()
+    assert automaton.accepts(parse_lasso("x (y)^w").map(lambda s: a if s == "y" else none))
+    assert not automaton.accepts(parse_lasso("(x)^w").map(lambda s: none))
+
+
+def test_generic_acceptance_becomes_emerson_lei() -> None:
+    text = SPOT_STYLE.replace("acc-name: Buchi\n", "").replace(
+        "Acceptance: 1 Inf(0)", "Acceptance: 2 Inf(0) & Fin(1)"
+    )
+    automaton = read_hoa(text)
+    assert isinstance(automaton.condition, EmersonLei)
+
+
+def test_rabin_header() -> None:
+    automaton = read_hoa(
+        SPOT_STYLE.replace("acc-name: Buchi", "acc-name: Rabin 1")
+        .replace("Acceptance: 1 Inf(0)", "Acceptance: 2 (Fin(0) & Inf(1))")
+        .replace("State: 1 {0}", "State: 1 {1}")
+    )
+    assert automaton.condition == Rabin([(frozenset(), {1})])
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "empty input"),
+        ("HOA: v2\n--BODY--\n--END--", "HOA: v1"),
+        (SPOT_STYLE.replace("--END--", ""), "missing --END--"),
+        (SPOT_STYLE.replace("[0] 1\nState: 1", "[0] 7\nState: 1"), "out of range"),
+        (SPOT_STYLE.replace("[!0] 0\n[0] 1\nState: 1", "[!0 0\nState: 1"), "line"),
+        (SPOT_STYLE.replace("[0] 1\nState: 1", "[3] 1\nState: 1"), "proposition 3"),
+        (SPOT_STYLE.replace("[!0] 0\n[0] 1\nState: 1", "0\nState: 1"), "implicit labels"),
+        (SPOT_STYLE.replace("Acceptance: 1 Inf(0)", "Acceptance: 1 Inf(4)"), "set 4"),
+        (SPOT_STYLE.replace("[0] 1\nState: 1", "[0] 1 {0}\nState: 1"), "transition-based"),
+    ],
+)
+def test_bad_hoa(text: str, message: str) -> None:
+    with pytest.raises(HOAError, match=message):
+        read_hoa(text)

@@ -1,0 +1,255 @@
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from automata import (
+    Buchi,
+    ConversionError,
+    DeterministicOmegaAutomaton,
+    InvalidConditionError,
+    InvalidStateError,
+    InvalidSymbolError,
+    Lasso,
+    Muller,
+    NondeterministicOmegaAutomaton,
+    Parity,
+    Rabin,
+    Streett,
+    parse_lasso,
+)
+from automata.convert import muller_to_parity, rabin_chain_to_parity, to_muller
+from tests.strategies import (
+    all_lassos,
+    deterministic_automata,
+    lassos,
+    nondeterministic_buchi,
+)
+
+SMALL_LASSOS = all_lassos(3, 4)
+
+
+def eventually_b_forever_nba() -> NondeterministicOmegaAutomaton:
+    """(a+b)* b^ω: guess when the b's begin."""
+    return NondeterministicOmegaAutomaton(
+        states={"wait", "bs"},
+        alphabet={"a", "b"},
+        transitions={"wait": {"a": {"wait"}, "b": {"wait", "bs"}}, "bs": {"b": {"bs"}}},
+        initial={"wait"},
+        condition=Buchi({"bs"}),
+    )
+
+
+def eventually_b_forever_muller() -> DeterministicOmegaAutomaton:
+    """(a+b)* b^ω: remember the last symbol; accept iff only b recurs."""
+    return DeterministicOmegaAutomaton(
+        states={"last_a", "last_b"},
+        alphabet={"a", "b"},
+        transitions={
+            "last_a": {"a": "last_a", "b": "last_b"},
+            "last_b": {"a": "last_a", "b": "last_b"},
+        },
+        initial="last_a",
+        condition=Muller([{"last_b"}]),
+    )
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("(b)^w", True),
+        ("a a (b)^w", True),
+        ("a b a (b)^w", True),
+        ("(a)^w", False),
+        ("(a b)^w", False),
+        ("b (b b a)^w", False),
+    ],
+)
+def test_eventually_b_forever(text: str, expected: bool) -> None:
+    word = parse_lasso(text)
+    assert eventually_b_forever_nba().accepts(word) is expected
+    assert eventually_b_forever_muller().accepts(word) is expected
+
+
+def test_nba_and_muller_agree_on_all_small_lassos() -> None:
+    nba, muller = eventually_b_forever_nba(), eventually_b_forever_muller()
+    for word in SMALL_LASSOS:
+        assert nba.accepts(word) == muller.accepts(word), word
+
+
+def test_no_deterministic_buchi_for_eventually_b_forever() -> None:
+    # The Muller automaton's accepted inf-set {last_b} is a subset of the rejected
+    # {last_a, last_b}: no Büchi set on these states can tell them apart.
+    muller = eventually_b_forever_muller()
+    for accepting in [set(), {"last_a"}, {"last_b"}, {"last_a", "last_b"}]:
+        buchi = muller.with_condition(Buchi(accepting))
+        assert any(buchi.accepts(w) != muller.accepts(w) for w in SMALL_LASSOS)
+
+
+def test_run_and_inf_set() -> None:
+    muller = eventually_b_forever_muller()
+    run = muller.run(parse_lasso("a (b a)^w"))
+    assert run == Lasso(["last_a", "last_a"], ["last_b", "last_a"])
+    assert muller.inf_set(parse_lasso("a a (b)^w")) == {"last_b"}
+
+
+def test_partial_run_dies() -> None:
+    automaton = DeterministicOmegaAutomaton(
+        states={"q"},
+        alphabet={"a", "b"},
+        transitions={"q": {"a": "q"}},
+        initial="q",
+        condition=Buchi({"q"}),
+    )
+    assert automaton.run(parse_lasso("a (b)^w")) is None
+    assert not automaton.accepts(parse_lasso("a (b)^w"))
+    assert automaton.accepts(parse_lasso("(a)^w"))
+
+
+def test_validation_names_the_culprit() -> None:
+    with pytest.raises(InvalidStateError, match="'nowhere'"):
+        DeterministicOmegaAutomaton(
+            states={"q"},
+            alphabet={"a"},
+            transitions={"q": {"a": "nowhere"}},
+            initial="q",
+            condition=Buchi({"q"}),
+        )
+    with pytest.raises(InvalidSymbolError, match="'z'"):
+        DeterministicOmegaAutomaton(
+            states={"q"},
+            alphabet={"a"},
+            transitions={"q": {"z": "q"}},
+            initial="q",
+            condition=Buchi({"q"}),
+        )
+    with pytest.raises(InvalidStateError, match="'ghost'"):
+        DeterministicOmegaAutomaton(
+            states={"q"}, alphabet={"a"}, transitions={}, initial="q", condition=Buchi({"ghost"})
+        )
+    with pytest.raises(InvalidConditionError, match="'r'"):
+        DeterministicOmegaAutomaton(
+            states={"q", "r"},
+            alphabet={"a"},
+            transitions={},
+            initial="q",
+            condition=Parity({"q": 0}),
+        )
+    with pytest.raises(InvalidSymbolError, match="position 0 of the lasso's prefix"):
+        eventually_b_forever_muller().accepts(Lasso(["c"], ["a"]))
+
+
+def test_immutable() -> None:
+    automaton = eventually_b_forever_muller()
+    with pytest.raises(AttributeError):
+        automaton.initial = "last_b"  # type: ignore[misc]
+
+
+def test_emptiness_witness_for_each_condition() -> None:
+    base = eventually_b_forever_muller()
+    for condition in [
+        Muller([{"last_a", "last_b"}]),
+        Rabin([({"last_a"}, {"last_b"})]),
+        Streett([({"last_a"}, {"last_b"})]),
+        Parity({"last_a": 1, "last_b": 2}),
+    ]:
+        automaton = base.with_condition(condition)
+        witness = automaton.find_accepted()
+        assert witness is not None
+        assert automaton.accepts(witness)
+    assert base.with_condition(Muller([])).is_empty()
+    assert base.with_condition(Rabin([({"last_a", "last_b"}, {"last_b"})])).is_empty()
+
+
+@settings(max_examples=200)
+@given(deterministic_automata())
+def test_witness_is_accepted_and_empty_accepts_nothing(
+    automaton: DeterministicOmegaAutomaton,
+) -> None:
+    witness = automaton.find_accepted()
+    if witness is None:
+        assert not any(automaton.accepts(w) for w in SMALL_LASSOS)
+    else:
+        assert automaton.accepts(witness)
+
+
+@settings(max_examples=100)
+@given(nondeterministic_buchi())
+def test_nba_witness_and_emptiness(automaton: NondeterministicOmegaAutomaton) -> None:
+    witness = automaton.find_accepted()
+    if witness is None:
+        assert not any(automaton.accepts(w) for w in SMALL_LASSOS)
+    else:
+        assert automaton.accepts(witness)
+
+
+@settings(max_examples=150)
+@given(deterministic_automata(), lassos())
+def test_nondeterministic_view_agrees(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
+    assert automaton.to_nondeterministic().accepts(word) == automaton.accepts(word)
+
+
+@settings(max_examples=150)
+@given(deterministic_automata(), lassos())
+def test_complement_flips(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
+    assert automaton.complement().accepts(word) != automaton.accepts(word)
+
+
+@settings(max_examples=150)
+@given(deterministic_automata(max_states=4), lassos())
+def test_conversions_preserve_acceptance(
+    automaton: DeterministicOmegaAutomaton, word: Lasso
+) -> None:
+    expected = automaton.accepts(word)
+    for converted in (
+        automaton.to_muller(),
+        automaton.to_parity(),
+        automaton.to_rabin(),
+        automaton.to_streett(),
+    ):
+        assert converted.accepts(word) == expected, converted.condition
+
+
+@settings(max_examples=100)
+@given(deterministic_automata(kind="buchi"), lassos())
+def test_buchi_conversions_are_direct(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
+    for converted in (automaton.to_rabin(), automaton.to_streett(), automaton.to_parity()):
+        assert converted.states == automaton.states
+        assert converted.accepts(word) == automaton.accepts(word)
+
+
+@settings(max_examples=100)
+@given(deterministic_automata(kind="parity"), lassos())
+def test_parity_chain_round_trip(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
+    rabin = automaton.to_rabin()
+    streett = automaton.to_streett()
+    assert isinstance(rabin.condition, Rabin) and rabin.condition.is_chain()
+    assert isinstance(streett.condition, Streett) and streett.condition.is_chain()
+    expected = automaton.accepts(word)
+    for back in (rabin.to_parity(), streett.to_parity()):
+        assert back.states == automaton.states  # direct, no LAR
+        assert back.accepts(word) == expected
+
+
+@settings(max_examples=100)
+@given(deterministic_automata(kind="muller", max_states=4), lassos())
+def test_lar_preserves_acceptance(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
+    assert muller_to_parity(automaton).accepts(word) == automaton.accepts(word)
+
+
+def test_non_chain_rabin_cannot_go_direct() -> None:
+    with pytest.raises(ConversionError, match="chain"):
+        rabin_chain_to_parity(Rabin([({"a"}, {"b"}), ({"c"}, {"d"})]), frozenset("abcd"))
+
+
+def test_to_muller_lists_realisable_sets() -> None:
+    muller = to_muller(eventually_b_forever_muller().with_condition(Buchi({"last_b"})))
+    assert isinstance(muller.condition, Muller)
+    assert muller.condition.table == {frozenset({"last_b"}), frozenset({"last_a", "last_b"})}
+
+
+@settings(max_examples=50)
+@given(deterministic_automata(), st.data())
+def test_rename_states(automaton: DeterministicOmegaAutomaton, data: st.DataObject) -> None:
+    renamed = automaton.rename_states({q: f"r_{q}" for q in automaton.states})
+    word = data.draw(lassos())
+    assert renamed.accepts(word) == automaton.accepts(word)
