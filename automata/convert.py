@@ -123,9 +123,7 @@ def to_streett(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAuto
     if isinstance(condition, Buchi):
         return automaton.with_condition(buchi_to_streett(condition, automaton.states))
     if isinstance(condition, CoBuchi):
-        return automaton.with_condition(
-            Streett([(automaton.states, automaton.states - condition.rejecting)])
-        )
+        return automaton.with_condition(Streett([(condition.rejecting, frozenset())]))
     parity = to_parity(automaton)
     assert isinstance(parity.condition, Parity)
     return parity.with_condition(parity_to_streett(parity.condition))

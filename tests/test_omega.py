@@ -26,6 +26,7 @@ from tests.strategies import (
 )
 
 SMALL_LASSOS = all_lassos(3, 4)
+KINDS = ["buchi", "cobuchi", "muller", "rabin", "streett", "parity", "el"]
 
 
 def eventually_b_forever_nba() -> NondeterministicOmegaAutomaton:
@@ -188,9 +189,12 @@ def test_nondeterministic_view_agrees(automaton: DeterministicOmegaAutomaton, wo
     assert automaton.to_nondeterministic().accepts(word) == automaton.accepts(word)
 
 
-@settings(max_examples=150)
-@given(deterministic_automata(), lassos())
-def test_complement_flips(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
+@pytest.mark.parametrize("kind", KINDS)
+@settings(max_examples=40)
+@given(data=st.data())
+def test_complement_flips(kind: str, data: st.DataObject) -> None:
+    automaton = data.draw(deterministic_automata(kind=kind))
+    word = data.draw(lassos())
     assert automaton.complement().accepts(word) != automaton.accepts(word)
 
 
