@@ -58,6 +58,10 @@ def fresh_state(states: Iterable[State], base: str = "sink") -> str:
     return name
 
 
-def sort_key(item: object) -> tuple[str, str]:
-    """A total order on mixed hashables, for stable output."""
+def sort_key(item: object) -> tuple[str, object]:
+    """A total order on mixed hashables that does not depend on hash seeds."""
+    if isinstance(item, frozenset | set):
+        return ("frozenset", tuple(sorted(sort_key(x) for x in item)))
+    if isinstance(item, tuple):
+        return ("tuple", tuple(sort_key(x) for x in item))
     return (type(item).__name__, repr(item))

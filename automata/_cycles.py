@@ -12,6 +12,7 @@ from collections.abc import Callable, Hashable, Iterable, Sequence
 
 import networkx as nx
 
+from automata._base import sort_key
 from automata.acceptance import Condition, Muller, StateSet, Streett
 
 Node = Hashable
@@ -49,11 +50,23 @@ def find_accepting_cycle(
     return _shortest_path(graph, source_list, found[0]), found
 
 
-def _restricted_sccs(graph: nx.DiGraph[Node], nodes: Iterable[Node]) -> Iterable[set[Node]]:
-    sub = graph.subgraph(nodes)
+def _restricted(graph: nx.DiGraph[Node], nodes: Iterable[Node]) -> nx.DiGraph[Node]:
+    """The subgraph on ``nodes``, built in the graph's own node and edge order (networkx
+    views iterate in set order, which would make witnesses depend on hash seeds)."""
+    allowed = set(nodes)
+    sub: nx.DiGraph[Node] = nx.DiGraph()
+    sub.add_nodes_from(n for n in graph if n in allowed)
+    sub.add_edges_from((u, v) for u in sub for v in graph.successors(u) if v in allowed)
+    return sub
+
+
+def _restricted_sccs(graph: nx.DiGraph[Node], nodes: Iterable[Node]) -> Iterable[list[Node]]:
+    """Non-trivial SCCs of the restricted graph, each as a list in graph order."""
+    sub = _restricted(graph, nodes)
     for component in nx.strongly_connected_components(sub):
-        if len(component) > 1 or sub.has_edge(next(iter(component)), next(iter(component))):
-            yield component
+        members = [n for n in sub if n in component] if len(component) > 1 else list(component)
+        if len(members) > 1 or sub.has_edge(members[0], members[0]):
+            yield members
 
 
 def _dnf_cycle(
@@ -69,7 +82,7 @@ def _dnf_cycle(
                     break
                 targets.append(hit)
             else:
-                return _cycle_through(graph, component, targets or [next(iter(component))])
+                return _cycle_through(graph, component, targets or [component[0]])
     return None
 
 
@@ -79,7 +92,7 @@ def _muller_cycle(
     by_label: dict[Hashable, list[Node]] = {}
     for n in live:
         by_label.setdefault(label(n), []).append(n)
-    for wanted in condition.table:
+    for wanted in sorted(condition.table, key=sort_key):
         if not wanted <= by_label.keys():
             continue
         allowed = [n for q in wanted for n in by_label[q]]
@@ -98,7 +111,7 @@ def _streett_cycle(
 ) -> list[Node] | None:
     # Classic recursion: an SCC that serves every request it contains is accepting;
     # otherwise the requests it cannot serve are removed and its pieces examined.
-    work: list[set[Node]] = list(_restricted_sccs(graph, live))
+    work: list[list[Node]] = list(_restricted_sccs(graph, live))
     while work:
         component = work.pop()
         labels = {label(n) for n in component}
@@ -112,17 +125,17 @@ def _streett_cycle(
             for request, response in condition.pairs:
                 if not request.isdisjoint(labels):
                     targets.append(next(n for n in component if label(n) in response))
-            return _cycle_through(graph, component, targets or [next(iter(component))])
+            return _cycle_through(graph, component, targets or [component[0]])
         banned = frozenset().union(*unserved)
         work.extend(_restricted_sccs(graph, [n for n in component if label(n) not in banned]))
     return None
 
 
 def _cycle_through(
-    graph: nx.DiGraph[Node], component: set[Node], targets: Sequence[Node]
+    graph: nx.DiGraph[Node], component: list[Node], targets: Sequence[Node]
 ) -> list[Node]:
     """A cycle inside ``component`` (strongly connected) that visits every target."""
-    sub = graph.subgraph(component)
+    sub = _restricted(graph, component)
     goals = list(dict.fromkeys(targets))
     cycle: list[Node] = [goals[0]]
     for goal in goals[1:]:

@@ -49,11 +49,24 @@ OmegaAutomaton = DeterministicOmegaAutomaton | NondeterministicOmegaAutomaton
 # =========================================================================== writing
 
 
-def write_hoa(automaton: OmegaAutomaton, *, name: str | None = None) -> str:
-    """The automaton as HOA v1 text."""
+def write_hoa(
+    automaton: OmegaAutomaton,
+    *,
+    name: str | None = None,
+    propositions: Sequence[str] | None = None,
+) -> str:
+    """The automaton as HOA v1 text.
+
+    With ``propositions``, every symbol must be a frozenset of them (a valuation) and
+    they become HOA's ``AP``, even if the alphabet is only part of 2^AP (reading back
+    then gives the whole 2^AP as the alphabet, with the other valuations going nowhere).
+    """
     states = _ordered_states(automaton)
     index = {q: i for i, q in enumerate(states)}
-    aps, encode, symbol_names = _alphabet_encoding(automaton.alphabet)
+    if propositions is not None:
+        aps, encode, symbol_names = _valuation_encoding(automaton.alphabet, list(propositions))
+    else:
+        aps, encode, symbol_names = _alphabet_encoding(automaton.alphabet)
     acc_name, mark_formula, mark_sets, extra = _acceptance(automaton.condition, states)
 
     lines = ["HOA: v1"]
@@ -118,18 +131,27 @@ def _is_powerset_alphabet(alphabet: frozenset[Symbol]) -> list[str] | None:
     return aps
 
 
+def _valuation_encoding(
+    alphabet: frozenset[Symbol], props: list[str]
+) -> tuple[list[str], Callable[[Symbol], str], list[str] | None]:
+    known = set(props)
+    for symbol in alphabet:
+        if not isinstance(symbol, frozenset) or not symbol <= known:
+            raise HOAError(f"symbol {symbol!r} is not a set of the given propositions")
+
+    def encode_valuation(symbol: Symbol) -> str:
+        assert isinstance(symbol, frozenset)
+        return _cube([p in symbol for p in props])
+
+    return props, encode_valuation, None
+
+
 def _alphabet_encoding(
     alphabet: frozenset[Symbol],
 ) -> tuple[list[str], Callable[[Symbol], str], list[str] | None]:
     aps = _is_powerset_alphabet(alphabet)
     if aps is not None:
-        props = aps
-
-        def encode_valuation(symbol: Symbol) -> str:
-            assert isinstance(symbol, frozenset)
-            return _cube([p in symbol for p in props])
-
-        return props, encode_valuation, None
+        return _valuation_encoding(alphabet, aps)
     symbols = sorted(alphabet, key=sort_key)
     width = math.ceil(math.log2(len(symbols))) if len(symbols) > 1 else 0
     code = {s: i for i, s in enumerate(symbols)}

@@ -48,12 +48,20 @@ class _OmegaAutomaton(Frozen):
     @cached_property
     def graph(self) -> nx.DiGraph[State]:
         """States as nodes; each edge carries one symbol that takes it (``symbol``)."""
+        # Built in a sorted order so that witnesses do not depend on hash seeds.
+        states = sorted(self.states, key=sort_key)
+        symbols = sorted(self.alphabet, key=sort_key)
         g: nx.DiGraph[State] = nx.DiGraph()
-        g.add_nodes_from(self.states)
-        for q, a, r in self.edges():
-            if not g.has_edge(q, r):
-                g.add_edge(q, r, symbol=a)
+        g.add_nodes_from(states)
+        for q in states:
+            for a in symbols:
+                for r in self._successors(q, a):
+                    if not g.has_edge(q, r):
+                        g.add_edge(q, r, symbol=a)
         return g
+
+    def _successors(self, state: State, symbol: Symbol) -> Iterable[State]:
+        raise NotImplementedError
 
     def edges(self) -> Iterator[tuple[State, Symbol, State]]:
         raise NotImplementedError
@@ -165,6 +173,10 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
 
     def initial_states(self) -> frozenset[State]:
         return frozenset({self.initial})
+
+    def _successors(self, state: State, symbol: Symbol) -> Iterable[State]:
+        r = self.transitions.get(state, {}).get(symbol)
+        return () if r is None else (r,)
 
     def step(self, state: State, symbol: Symbol) -> State | None:
         return self.transitions.get(state, {}).get(symbol)
@@ -361,6 +373,9 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
 
     def initial_states(self) -> frozenset[State]:
         return self.initial
+
+    def _successors(self, state: State, symbol: Symbol) -> Iterable[State]:
+        return sorted(self.transitions.get(state, {}).get(symbol, ()), key=sort_key)
 
     def is_deterministic(self) -> bool:
         return len(self.initial) == 1 and all(

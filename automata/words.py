@@ -65,7 +65,10 @@ class Lasso:
         return f"Lasso({self._prefix!r}, {self._cycle!r})"
 
     def __str__(self) -> str:
-        return format_lasso(self)
+        try:
+            return format_lasso(self)
+        except InvalidWordError:
+            return repr(self)
 
     def __getitem__(self, index: int) -> Symbol:
         """The symbol at position ``index`` (0-based) of the infinite word."""

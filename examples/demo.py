@@ -1,9 +1,12 @@
-"""The main job in small: a tour of the automata core on built-in examples.
+"""The main job in small, on built-in defaults: the automata core, then the thesis's
+reward machines checked, decided and drawn. Outputs go to ``out/``.
 
 Run with ``make demo``.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 from automata import (
     Buchi,
@@ -13,9 +16,12 @@ from automata import (
     parse_lasso,
     write_hoa,
 )
+from rewardmachines import builtin, check, parse_valuation_word
+from rewardmachines.cli import decide_word
+from rewardmachines.render import has_dot, render
 
 
-def main() -> None:
+def automata_tour() -> None:
     # (a+b)* b^ω — "eventually only b" — as a deterministic Muller automaton ...
     muller = DeterministicOmegaAutomaton(
         states={"last_a", "last_b"},
@@ -56,6 +62,47 @@ def main() -> None:
     )
     print("\nHOA (v1) of the Muller automaton:\n")
     print(write_hoa(muller, name="eventually always b"))
+
+
+def reward_machines(out: Path) -> None:
+    for name in (
+        "running-example-episodic",
+        "running-example-continuing",
+        "running-example",
+        "gantry",
+    ):
+        machine = builtin(name)
+        report = check(machine)
+        failed = [r.name for r in report.failures()]
+        verdict = "well-formed" if report.well_formed else f"FAILED {failed}"
+        print(f"rm-check {name}: {machine.kind}, {len(machine.transitions)} transitions: {verdict}")
+    gantry = builtin("gantry")
+    word = parse_valuation_word(
+        "({filled_unprocessed(g1),empty(g2)} {empty(g1),empty(g2)} "
+        "{filled_processed(g1),empty(g2)} {empty(g1),finished(g1),empty(g2)})^w",
+        gantry.propositions,
+    )
+    decision = decide_word(gantry, word)
+    print(
+        "gantry machine, gripper 1 alone loading, unloading, loading and delivering forever: "
+        f"accepted={decision['accepted']}"
+    )
+    print(f"  inf-set: {decision['inf_set']} ({decision['reason']}: 𝓕 asks for all nine)")
+    witness = check(gantry).result("language non-empty").witness
+    print(f"  an accepted lasso has a cycle of {len(witness.cycle)} valuations")  # type: ignore[attr-defined]
+    suffix = ".svg" if has_dot() else ".dot"
+    for name in ("running-example", "gantry"):
+        path = render(builtin(name), out / f"{name}{suffix}")
+        print(f"drew {path}")
+
+
+def main() -> None:
+    out = Path("out")
+    out.mkdir(exist_ok=True)
+    automata_tour()
+    print("== reward machines ==")
+    reward_machines(out)
+    print(f"\noutputs are in {out.resolve()}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,199 @@
+"""The command-line tools ``rm-check`` and ``rm-render``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from automata import AutomatonError, Lasso
+from rewardmachines.checks import CheckReport, check
+from rewardmachines.errors import DSLError, RewardMachineError
+from rewardmachines.machine import RewardMachine
+from rewardmachines.words import format_valuation_word, parse_valuation_word
+
+EXIT_OK, EXIT_FAILED, EXIT_UNREADABLE = 0, 1, 2
+
+
+def load_machine(path: str, fmt: str) -> RewardMachine:
+    if fmt == "reference" or (fmt == "auto" and Path(path).suffix == ".txt"):
+        from rewardmachines.reference import load_reference
+
+        return load_reference(path)
+    from rewardmachines.dsl import load
+
+    return load(path)
+
+
+def _report_error(error: Exception) -> None:
+    print(f"error: {error}", file=sys.stderr)
+    if isinstance(error, DSLError) and error.excerpt():
+        print(error.excerpt(), file=sys.stderr)
+
+
+def _describe(machine: RewardMachine) -> str:
+    title = machine.name or "reward machine"
+    forwards = len(machine.forwarding_transitions())
+    extra = f" ({forwards} δ_f)" if forwards else ""
+    return (
+        f"{title}: {machine.kind}, {len(machine.states)} states, "
+        f"{len(machine.propositions)} propositions, {len(machine.transitions)} transitions{extra}"
+    )
+
+
+def decide_word(
+    machine: RewardMachine, word: tuple[frozenset[str], ...] | Lasso
+) -> dict[str, object]:
+    """Run ``word`` and decide its acceptance (thesis 8.2)."""
+    if isinstance(word, Lasso):
+        run = machine.lasso_run(word)
+        if run is None:
+            return {
+                "word": format_valuation_word(word),
+                "kind": "lasso",
+                "run": None,
+                "accepted": False,
+                "reason": "the run falls off the machine (no transition matches)",
+            }
+        inf = sorted((str(u) for u in run.infinity_set()), key=machine.states.index)
+        accepted = frozenset(inf) in machine.accepting
+        return {
+            "word": format_valuation_word(word),
+            "kind": "lasso",
+            "run": {"prefix": list(run.prefix), "cycle": list(run.cycle)},
+            "inf_set": inf,
+            "accepted": accepted,
+            "reason": "inf-set is in 𝓕" if accepted else "inf-set is not in 𝓕",
+        }
+    finite = machine.run(word)
+    if finite is None:
+        return {
+            "word": format_valuation_word(word),
+            "kind": "finite",
+            "run": None,
+            "accepted": False,
+            "reason": "the run falls off the machine (no transition matches)",
+        }
+    accepted = finite.final in machine.terminal
+    return {
+        "word": format_valuation_word(word),
+        "kind": "finite",
+        "run": list(finite.states),
+        "passed_terminal": list(finite.passed),
+        "return": sum(finite.rewards),
+        "accepted": accepted,
+        "reason": "the run ends in F" if accepted else "the run does not end in F",
+    }
+
+
+def _print_text(report: CheckReport, decision: dict[str, object] | None) -> None:
+    print(_describe(report.machine))
+    for result in report.results:
+        print(f"  {result.status:4s}  {result.name}: {result.detail}")
+    print(
+        "well-formed"
+        if report.well_formed
+        else f"not well-formed: {len(report.failures())} check(s) failed"
+    )
+    if decision is None:
+        return
+    print(f"word: {decision['word']}")
+    run = decision["run"]
+    if run is None:
+        print(f"rejected: {decision['reason']}")
+        return
+    if isinstance(run, dict):
+        prefix = " -> ".join(run["prefix"])
+        cycle = " -> ".join(run["cycle"])
+        print(f"run: {prefix + ' -> ' if prefix else ''}({cycle})^w")
+        print("inf-set: {" + ", ".join(decision["inf_set"]) + "}")  # type: ignore[arg-type]
+    else:
+        print("run: " + " -> ".join(run))  # type: ignore[arg-type]
+        if decision["passed_terminal"]:
+            print("passed terminal states: " + ", ".join(decision["passed_terminal"]))  # type: ignore[arg-type]
+        print(f"return: {decision['return']:g}")
+    print(("accepted: " if decision["accepted"] else "rejected: ") + str(decision["reason"]))
+
+
+def rm_check(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="rm-check",
+        description="Check that a reward machine is well-formed and decide acceptance of words. "
+        "Exit 0: well-formed (and the word accepted); 1: a check failed or the word is "
+        "rejected; 2: unreadable input.",
+    )
+    parser.add_argument("machine", help="a reward machine file (.rm; .txt: the reference format)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--word",
+        help="a finite word '{a,b} {} {c}' or a lasso '{a} ({b} {c})^w' of valuations",
+    )
+    parser.add_argument("--format", choices=["auto", "dsl", "reference"], default="auto")
+    args = parser.parse_args(argv)
+    try:
+        machine = load_machine(args.machine, args.format)
+        word = (
+            parse_valuation_word(args.word, machine.propositions, path="--word")
+            if args.word is not None
+            else None
+        )
+        report = check(machine)
+        decision = decide_word(machine, word) if word is not None else None
+    except (AutomatonError, OSError) as error:
+        _report_error(error)
+        return EXIT_UNREADABLE
+    if args.json:
+        payload = report.to_json()
+        if decision is not None:
+            payload["word"] = decision
+        print(json.dumps(payload, indent=2, ensure_ascii=False))
+    else:
+        _print_text(report, decision)
+    ok = report.well_formed and (decision is None or bool(decision["accepted"]))
+    return EXIT_OK if ok else EXIT_FAILED
+
+
+def rm_render(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="rm-render",
+        description="Draw a reward machine: F double-circled, δ_f dashed, 𝓕 sets coloured. "
+        "Exit 0 on success, 2 when the machine cannot be read or drawn.",
+    )
+    parser.add_argument("machine", help="a reward machine file (.rm; .txt: the reference format)")
+    parser.add_argument(
+        "-o", "--output", required=True, help="out.svg, out.png, out.pdf or out.dot"
+    )
+    parser.add_argument("--full-labels", action="store_true", help="show whole guard formulas")
+    parser.add_argument("--format", choices=["auto", "dsl", "reference"], default="auto")
+    args = parser.parse_args(argv)
+    try:
+        from rewardmachines.render import render
+
+        machine = load_machine(args.machine, args.format)
+        path = render(machine, args.output, full_labels=args.full_labels)
+    except (AutomatonError, OSError) as error:
+        _report_error(error)
+        return EXIT_UNREADABLE
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
+def _entry(function: object) -> None:
+    try:
+        code = function()  # type: ignore[operator]
+    except KeyboardInterrupt:
+        code = 130
+    except RewardMachineError as error:  # pragma: no cover - defensive
+        _report_error(error)
+        code = EXIT_UNREADABLE
+    sys.exit(code)
+
+
+def check_main() -> None:
+    _entry(rm_check)
+
+
+def render_main() -> None:
+    _entry(rm_render)

@@ -1,0 +1,407 @@
+"""The reward-machine text language: parser (lark) and printer.
+
+See docs/dsl.md for the language. ``parse`` inverts ``to_dsl``:
+``parse(to_dsl(m)) == m`` for every machine whose names the language can write.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterable
+from importlib import resources
+from pathlib import Path
+
+import sympy
+from lark import Lark, Token, Tree
+from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
+
+from rewardmachines.errors import DSLError, RewardMachineError
+from rewardmachines.formulas import Guard, to_text
+from rewardmachines.machine import RewardMachine, Transition
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\([A-Za-z0-9_,]*\))?")
+KEYWORDS = frozenset(
+    {"name", "propositions", "states", "initial", "terminal", "accept", "assume", "else"}
+    | {"true", "false"}
+)
+_PARSER: Lark | None = None
+
+_TOKEN_NAMES = {
+    "ARROW": "'->'",
+    "FORWARD": "'~>'",
+    "EQUIV": "'<->'",
+    "NOT": "'!'",
+    "LBRACE": "'{'",
+    "RBRACE": "'}'",
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "COLON": "':'",
+    "COMMA": "','",
+    "SLASH": "'/'",
+    "AMPERSAND": "'&'",
+    "VBAR": "'|'",
+    "IDENT": "a name",
+    "STRING": "a quoted name",
+    "NUMBER": "a number",
+    "ELSE": "'else'",
+    "TRUE": "'true'",
+    "FALSE": "'false'",
+    "ASSUME": "'assume'",
+    "$END": "the end of the file",
+}
+
+
+def _parser() -> Lark:
+    global _PARSER
+    if _PARSER is None:
+        grammar = resources.files("rewardmachines").joinpath("grammar.lark").read_text("utf-8")
+        _PARSER = Lark(
+            grammar,
+            parser="lalr",
+            maybe_placeholders=False,
+            propagate_positions=True,
+            start=["start", "formula"],
+        )
+    return _PARSER
+
+
+def load(path: str | Path) -> RewardMachine:
+    """Read a machine from a file; a missing or unreadable file is a :class:`DSLError`."""
+    location = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DSLError("no such file", path=location) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise DSLError(
+            f"cannot read the file ({error.__class__.__name__}: {error})", path=location
+        ) from None
+    return parse(text, path=location)
+
+
+def parse(text: str, *, path: str = "<string>") -> RewardMachine:
+    """Parse reward-machine text; every problem is a :class:`DSLError` with its place."""
+    tree, located = _parse_tree(text, path, "start")
+    try:
+        return _Builder(path, located).build(tree)
+    except RecursionError:
+        raise located("formula nested too deeply", None, None) from None
+
+
+def parse_formula(text: str, *, path: str = "<string>") -> Guard:
+    """Parse one formula in the language's syntax (``!``, ``&``, ``|``, ``->``, ``<->``)."""
+    tree, located = _parse_tree(text, path, "formula")
+    try:
+        return _formula(tree)
+    except RecursionError:
+        raise located("formula nested too deeply", None, None) from None
+
+
+def _parse_tree(
+    text: str, path: str, start: str
+) -> tuple[Tree[Token], Callable[[str, int | None, int | None], DSLError]]:
+    lines = text.splitlines()
+
+    def located(message: str, line: int | None, column: int | None) -> DSLError:
+        source = lines[line - 1] if line is not None and 0 < line <= len(lines) else None
+        return DSLError(message, path=path, line=line, column=column, source_line=source)
+
+    try:
+        tree = _parser().parse(text, start=start)
+    except UnexpectedCharacters as error:
+        pos = error.pos_in_stream or 0
+        char = text[pos] if pos < len(text) else ""
+        raise located(f"unexpected character {char!r}", error.line, error.column) from None
+    except UnexpectedToken as error:
+        token = error.token
+        if token.type == "$END":
+            line = len(lines) or 1
+            raise located(
+                f"the text ends too early; expected {_expected(error.expected)}",
+                line,
+                len(lines[-1]) + 1 if lines else 1,
+            ) from None
+        raise located(
+            f"unexpected {token.value!r}; expected {_expected(error.expected)}",
+            token.line,
+            token.column,
+        ) from None
+    except UnexpectedEOF as error:
+        raise located(
+            f"the text ends too early; expected {_expected(error.expected)}", len(lines) or 1, 1
+        ) from None
+    except LarkError as error:  # pragma: no cover - other lark failures
+        raise located(f"cannot parse: {error}", None, None) from None
+    except RecursionError:
+        raise located("formula nested too deeply", None, None) from None
+    return tree, located
+
+
+def _expected(names: Iterable[object]) -> str:
+    shown = sorted({_TOKEN_NAMES.get(str(n), str(n).lower()) for n in names})
+    if len(shown) > 6:
+        shown = [*shown[:6], "..."]
+    return " or ".join(shown)
+
+
+class _Builder:
+    def __init__(self, path: str, located: object) -> None:
+        self.path = path
+        self.located = located  # (message, line, column) -> DSLError
+
+    def error(self, message: str, token: Token | None) -> DSLError:
+        line = getattr(token, "line", None)
+        column = getattr(token, "column", None)
+        return self.located(message, line, column)  # type: ignore[operator, no-any-return]
+
+    def build(self, tree: Tree[Token]) -> RewardMachine:
+        name: str | None = None
+        declared_props: list[str] | None = None
+        declared_states: list[str] | None = None
+        initial: tuple[str, Token] | None = None
+        terminal: list[tuple[str, Token]] = []
+        accepting: list[list[tuple[str, Token]]] = []
+        assumes: list[Tree[Token]] = []
+        arrows: list[tuple[Tree[Token], bool]] = []
+        seen_decl: dict[str, Token] = {}
+
+        for item in tree.children:
+            assert isinstance(item, Tree)
+            kind = str(item.data)
+            first = Token("KEYWORD", "", line=item.meta.line, column=item.meta.column)
+            if kind in ("name_decl", "props_decl", "states_decl", "initial_decl"):
+                if kind in seen_decl:
+                    raise self.error(
+                        f"'{kind.removesuffix('_decl').replace('props', 'propositions')}' is "
+                        f"declared twice (first on line {seen_decl[kind].line})",
+                        first,
+                    )
+                seen_decl[kind] = first
+            if kind == "name_decl":
+                name = _unquote(_tokens(item)[0])
+            elif kind == "props_decl":
+                declared_props = []
+                for tok in _tokens(item):
+                    if str(tok) in declared_props:
+                        raise self.error(f"proposition {str(tok)!r} is declared twice", tok)
+                    declared_props.append(str(tok))
+            elif kind == "states_decl":
+                declared_states = []
+                for state, tok in self.states(item):
+                    if state in declared_states:
+                        raise self.error(f"state {state!r} is declared twice", tok)
+                    declared_states.append(state)
+            elif kind == "initial_decl":
+                initial = self.states(item)[0]
+            elif kind == "terminal_decl":
+                terminal.extend(self.states(item))
+            elif kind == "accept_decl":
+                for state_set in item.children:
+                    assert isinstance(state_set, Tree)
+                    accepting.append(self.states(state_set))
+            elif kind == "assume_decl":
+                assumes.append(item.children[1])  # type: ignore[arg-type]
+            else:
+                arrows.append((item, kind == "forwarding"))
+
+        if initial is None:
+            raise self.located("missing 'initial' declaration", 1, 1)  # type: ignore[operator]
+
+        # States and propositions: declared, or else in order of first use.
+        state_uses: list[tuple[str, Token]] = [initial, *terminal]
+        for group in accepting:
+            state_uses.extend(group)
+        for arrow, _ in arrows:
+            state_uses.extend(self.states(arrow)[:2])
+        states = declared_states if declared_states is not None else []
+        for state, tok in state_uses:
+            if state not in states:
+                if declared_states is not None:
+                    raise self.error(f"unknown state {state!r} (not in 'states')", tok)
+                states.append(state)
+
+        propositions = declared_props if declared_props is not None else []
+        prop_tokens: list[Token] = []
+        for formula in assumes + [a.children[3] for a, _ in arrows]:
+            prop_tokens.extend(_prop_tokens(formula))
+        for tok in prop_tokens:
+            if str(tok) not in propositions:
+                if declared_props is not None:
+                    raise self.error(
+                        f"unknown proposition {str(tok)!r} (not in 'propositions')", tok
+                    )
+                propositions.append(str(tok))
+
+        terminal_names = {s for s, _ in terminal}
+        transitions: list[Transition] = []
+        has_else: set[tuple[str, bool]] = set()
+        for arrow, forwarding in arrows:
+            (source, _), (target, _) = self.states(arrow)[:2]
+            arrow_tok = arrow.children[1]
+            assert isinstance(arrow_tok, Token)
+            if forwarding and source not in terminal_names:
+                raise self.error(
+                    f"'~>' (forwarding, δ_f) must leave a terminal state; "
+                    f"{source!r} is not terminal",
+                    arrow_tok,
+                )
+            if not forwarding and source in terminal_names:
+                raise self.error(
+                    f"terminal state {source!r} has no δ_u transitions; "
+                    "use '~>' for its forwarding (δ_f)",
+                    arrow_tok,
+                )
+            guard_node = arrow.children[3]
+            otherwise = isinstance(guard_node, Token) and guard_node.type == "ELSE"
+            if isinstance(guard_node, Token) and otherwise:
+                if (source, forwarding) in has_else:
+                    raise self.error(
+                        f"state {source!r} already has an 'else' transition", guard_node
+                    )
+                has_else.add((source, forwarding))
+            reward = 0.0
+            if len(arrow.children) > 4:
+                reward_node = arrow.children[4]
+                assert isinstance(reward_node, Tree)
+                reward_tok = reward_node.children[0]
+                assert isinstance(reward_tok, Token)
+                reward = float(reward_tok)
+                if reward in (float("inf"), float("-inf")) or reward != reward:
+                    raise self.error(
+                        f"reward {str(reward_tok)!r} is not a finite number", reward_tok
+                    )
+            guard = sympy.true if otherwise else _formula(guard_node)
+            transitions.append(
+                Transition(
+                    source, target, guard, reward, forwarding=forwarding, otherwise=otherwise
+                )
+            )
+        try:
+            return RewardMachine(
+                name=name,
+                states=states,
+                propositions=propositions,
+                initial=initial[0],
+                terminal=terminal_names,
+                accepting=[[s for s, _ in group] for group in accepting],
+                assume=sympy.And(*(_formula(a) for a in assumes)) if assumes else sympy.true,
+                transitions=transitions,
+            )
+        except RewardMachineError as error:
+            raise DSLError(str(error), path=self.path) from None
+
+    def states(self, node: Tree[Token]) -> list[tuple[str, Token]]:
+        found = []
+        for child in node.children:
+            if isinstance(child, Tree) and child.data == "state":
+                tok = child.children[0]
+                assert isinstance(tok, Token)
+                found.append((_unquote(tok) if tok.type == "STRING" else str(tok), tok))
+        return found
+
+
+def _tokens(tree: Tree[Token]) -> list[Token]:
+    return [c for c in tree.children if isinstance(c, Token)]
+
+
+def _prop_tokens(node: Tree[Token] | Token) -> list[Token]:
+    if isinstance(node, Token):
+        return []
+    if node.data == "prop":
+        tok = node.children[0]
+        assert isinstance(tok, Token)
+        return [tok]
+    result: list[Token] = []
+    for child in node.children:
+        if isinstance(child, Tree):
+            result.extend(_prop_tokens(child))
+    return result
+
+
+def _formula(node: Tree[Token] | Token) -> Guard:
+    if isinstance(node, Token):
+        raise AssertionError(f"unexpected token {node!r} in a formula")
+    kind = str(node.data)
+    subtrees = [c for c in node.children if isinstance(c, Tree)]
+    if kind == "prop":
+        return sympy.Symbol(str(node.children[0]))
+    if kind == "const_true":
+        return sympy.true
+    if kind == "const_false":
+        return sympy.false
+    if kind == "negation":
+        return sympy.Not(_formula(subtrees[0]))
+    if kind == "conj":
+        return sympy.And(*(_formula(c) for c in subtrees))
+    if kind == "disj":
+        return sympy.Or(*(_formula(c) for c in subtrees))
+    if kind == "implies":
+        return sympy.Implies(_formula(subtrees[0]), _formula(subtrees[1]))
+    if kind == "equiv":
+        return sympy.Equivalent(_formula(subtrees[0]), _formula(subtrees[1]))
+    raise AssertionError(f"unknown formula node {kind}")
+
+
+def _unquote(token: Token) -> str:
+    return re.sub(r"\\(.)", r"\1", str(token)[1:-1])
+
+
+# ====================================================================== printing
+
+
+def write_name(name: str) -> str:
+    """A state name as the language writes it: bare when it can be, else quoted."""
+    if _IDENT.fullmatch(name) and name not in KEYWORDS:
+        return name
+    if "\n" in name:
+        raise RewardMachineError(f"state name {name!r} cannot hold a line break")
+    return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _write_proposition(name: str) -> str:
+    if not _IDENT.fullmatch(name) or name in KEYWORDS:
+        raise RewardMachineError(
+            f"proposition {name!r} cannot be written in the language "
+            "(letters, digits and '_', optionally followed by '(args)'; no keywords)"
+        )
+    return name
+
+
+def _write_reward(reward: float) -> str:
+    return str(int(reward)) if reward.is_integer() and abs(reward) < 1e15 else repr(reward)
+
+
+def to_dsl(machine: RewardMachine) -> str:
+    """The machine in the text language; :func:`parse` gives back an equal machine."""
+    lines: list[str] = []
+    if machine.name is not None:
+        if "\n" in machine.name:
+            raise RewardMachineError("a machine name cannot hold a line break")
+        lines.append("name " + '"' + machine.name.replace("\\", "\\\\").replace('"', '\\"') + '"')
+    if machine.propositions:
+        lines.append(
+            "propositions " + ", ".join(_write_proposition(p) for p in machine.propositions)
+        )
+    lines.append("states " + ", ".join(write_name(u) for u in machine.states))
+    lines.append("initial " + write_name(machine.initial))
+    order = {u: i for i, u in enumerate(machine.states)}
+    if machine.terminal:
+        lines.append(
+            "terminal "
+            + ", ".join(write_name(u) for u in sorted(machine.terminal, key=lambda u: order[u]))
+        )
+    for group in sorted(machine.accepting, key=lambda g: sorted(order[u] for u in g)):
+        lines.append(
+            "accept {"
+            + ", ".join(write_name(u) for u in sorted(group, key=lambda u: order[u]))
+            + "}"
+        )
+    if machine.assume is not sympy.true:
+        lines.append("assume " + to_text(machine.assume, _write_proposition))
+    lines.append("")
+    for t in machine.transitions:
+        arrow = "~>" if t.forwarding else "->"
+        guard = "else" if t.otherwise else to_text(t.guard, _write_proposition)
+        reward = _write_reward(t.reward)
+        lines.append(f"{write_name(t.source)} {arrow} {write_name(t.target)} : {guard} / {reward}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,267 @@
+"""Propositional guards: sympy Boolean formulas over the propositions P.
+
+A *valuation* is the frozenset of propositions that are true. Guards are normalised to
+the connectives the DSL can write (``!``, ``&``, ``|``, ``->``, ``<->``, true, false),
+so that printing and parsing give back the same formula.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from typing import TypeAlias
+
+import numpy as np
+import sympy
+from numpy.typing import NDArray
+from sympy.logic import boolalg
+
+from rewardmachines.errors import RewardMachineError
+
+Valuation = frozenset[str]
+Guard: TypeAlias = sympy.Basic
+
+TRUE: Guard = sympy.true
+FALSE: Guard = sympy.false
+
+#: Above this many propositions, checks use a SAT solver instead of truth tables.
+MAX_TRUTH_TABLE_PROPOSITIONS = 16
+
+
+def proposition(name: str) -> sympy.Symbol:
+    return sympy.Symbol(name)
+
+
+def propositions_of(guard: Guard) -> frozenset[str]:
+    return frozenset(str(s) for s in guard.free_symbols)
+
+
+def normalise(guard: object) -> Guard:
+    """``guard`` as a formula over !, &, |, ->, <-> (binary), true and false."""
+    if isinstance(guard, bool):
+        return sympy.true if guard else sympy.false
+    if not isinstance(guard, sympy.Basic):
+        raise RewardMachineError(f"a guard must be a sympy Boolean formula, not {guard!r}")
+    return _normalise(guard)
+
+
+def _normalise(expr: sympy.Basic) -> Guard:
+    if expr in (sympy.true, sympy.false) or isinstance(expr, sympy.Symbol):
+        return expr
+    args = [_normalise(a) for a in expr.args]
+    if isinstance(expr, boolalg.Not):
+        return sympy.Not(args[0])
+    if isinstance(expr, boolalg.And):
+        return sympy.And(*args)
+    if isinstance(expr, boolalg.Or):
+        return sympy.Or(*args)
+    if isinstance(expr, boolalg.Implies):
+        return sympy.Implies(*args)
+    if isinstance(expr, boolalg.Equivalent):
+        if len(args) == 2:
+            return sympy.Equivalent(*args)
+        return sympy.And(*(sympy.Equivalent(x, y) for x, y in itertools.pairwise(args)))
+    if isinstance(expr, boolalg.Xor):
+        result = args[0]
+        for arg in args[1:]:
+            result = sympy.Not(sympy.Equivalent(result, arg))
+        return result
+    if isinstance(expr, boolalg.Nand):
+        return sympy.Not(sympy.And(*args))
+    if isinstance(expr, boolalg.Nor):
+        return sympy.Not(sympy.Or(*args))
+    if isinstance(expr, boolalg.ITE):
+        c, x, y = args
+        return sympy.Or(sympy.And(c, x), sympy.And(sympy.Not(c), y))
+    raise RewardMachineError(f"not a propositional formula: {expr} ({type(expr).__name__})")
+
+
+def holds(guard: Guard, valuation: Valuation) -> bool:
+    """Whether ``guard`` is true when exactly the propositions in ``valuation`` are."""
+    return bool(_evaluate(guard, valuation))
+
+
+def _evaluate(expr: sympy.Basic, valuation: Valuation) -> bool:
+    if expr is sympy.true:
+        return True
+    if expr is sympy.false:
+        return False
+    if isinstance(expr, sympy.Symbol):
+        return str(expr) in valuation
+    if isinstance(expr, boolalg.Not):
+        return not _evaluate(expr.args[0], valuation)
+    if isinstance(expr, boolalg.And):
+        return all(_evaluate(a, valuation) for a in expr.args)
+    if isinstance(expr, boolalg.Or):
+        return any(_evaluate(a, valuation) for a in expr.args)
+    if isinstance(expr, boolalg.Implies):
+        return (not _evaluate(expr.args[0], valuation)) or _evaluate(expr.args[1], valuation)
+    if isinstance(expr, boolalg.Equivalent):
+        values = {_evaluate(a, valuation) for a in expr.args}
+        return len(values) == 1
+    raise RewardMachineError(f"cannot evaluate {expr}")
+
+
+# ------------------------------------------------------------------ valuation spaces
+
+
+class ValuationSpace:
+    """All valuations of ``propositions`` allowed by ``assume``, for exact checks.
+
+    With few propositions every guard becomes a truth table (one bit per valuation);
+    with many, questions go to sympy's SAT solver. Either way ``witness`` returns a
+    valuation satisfying a formula, or ``None``.
+    """
+
+    def __init__(self, propositions: Sequence[str], assume: Guard) -> None:
+        self.propositions = tuple(propositions)
+        self.assume = assume
+        self.tabulated = len(self.propositions) <= MAX_TRUTH_TABLE_PROPOSITIONS
+        if self.tabulated:
+            n = len(self.propositions)
+            codes = np.arange(2**n, dtype=np.int64)
+            self._columns = {
+                p: ((codes >> i) & 1).astype(bool) for i, p in enumerate(self.propositions)
+            }
+            self._size = 2**n
+            self._assume_table = self.table(assume)
+
+    def table(self, guard: Guard) -> NDArray[np.bool_]:
+        """The truth table of ``guard`` over every valuation (not restricted by assume)."""
+        return self._table(guard)
+
+    def _table(self, expr: sympy.Basic) -> NDArray[np.bool_]:
+        if expr is sympy.true:
+            return np.ones(self._size, dtype=bool)
+        if expr is sympy.false:
+            return np.zeros(self._size, dtype=bool)
+        if isinstance(expr, sympy.Symbol):
+            return self._columns[str(expr)]
+        parts = [self._table(a) for a in expr.args]
+        result: NDArray[np.bool_]
+        if isinstance(expr, boolalg.Not):
+            result = ~parts[0]
+        elif isinstance(expr, boolalg.And):
+            result = np.logical_and.reduce(parts)
+        elif isinstance(expr, boolalg.Or):
+            result = np.logical_or.reduce(parts)
+        elif isinstance(expr, boolalg.Implies):
+            result = ~parts[0] | parts[1]
+        elif isinstance(expr, boolalg.Equivalent):
+            result = np.logical_and.reduce([p == parts[0] for p in parts[1:]])
+        else:
+            raise RewardMachineError(f"cannot tabulate {expr}")
+        return result
+
+    def _valuation(self, code: int) -> Valuation:
+        return frozenset(p for i, p in enumerate(self.propositions) if code >> i & 1)
+
+    def witness(self, guard: Guard) -> Valuation | None:
+        """A valuation allowed by ``assume`` that satisfies ``guard``, or ``None``."""
+        if self.tabulated:
+            hits = np.flatnonzero(self._assume_table & self.table(guard))
+            return self._valuation(int(hits[0])) if hits.size else None
+        model = sympy.satisfiable(sympy.And(self.assume, guard))
+        if not model:
+            return None
+        return frozenset(str(s) for s, v in model.items() if v and str(s) in self.propositions)
+
+    def witness_of_table(self, table: NDArray[np.bool_]) -> Valuation | None:
+        hits = np.flatnonzero(self._assume_table & table)
+        return self._valuation(int(hits[0])) if hits.size else None
+
+    def all(self) -> Iterator[Valuation]:
+        """Every valuation allowed by ``assume`` (2^|P| of them at most)."""
+        if self.tabulated:
+            for code in np.flatnonzero(self._assume_table):
+                yield self._valuation(int(code))
+            return
+        for bits in itertools.product((False, True), repeat=len(self.propositions)):
+            valuation = frozenset(p for p, b in zip(self.propositions, bits, strict=True) if b)
+            if holds(self.assume, valuation):
+                yield valuation
+
+
+# ------------------------------------------------------------------ printing
+
+_PRECEDENCE = {"equiv": 1, "implies": 2, "or": 3, "and": 4, "not": 5, "atom": 6}
+
+
+def _kind(expr: sympy.Basic) -> str:
+    if isinstance(expr, boolalg.Equivalent):
+        return "equiv"
+    if isinstance(expr, boolalg.Implies):
+        return "implies"
+    if isinstance(expr, boolalg.Or):
+        return "or"
+    if isinstance(expr, boolalg.And):
+        return "and"
+    if isinstance(expr, boolalg.Not):
+        return "not"
+    return "atom"
+
+
+def to_text(guard: Guard, name: Callable[[str], str] | None = None) -> str:
+    """The guard in DSL syntax; ``name`` writes a proposition (default: as is)."""
+    writer = name or (lambda p: p)
+    return _to_text(guard, 0, writer)
+
+
+def _to_text(expr: sympy.Basic, needed: int, name: Callable[[str], str]) -> str:
+    kind = _kind(expr)
+    own = _PRECEDENCE[kind]
+    if kind == "atom":
+        if expr is sympy.true:
+            text = "true"
+        elif expr is sympy.false:
+            text = "false"
+        else:
+            text = name(str(expr))
+    elif kind == "not":
+        text = "!" + _to_text(expr.args[0], own, name)
+    elif kind == "implies":
+        left, right = expr.args
+        text = f"{_to_text(left, own + 1, name)} -> {_to_text(right, own, name)}"
+    elif kind == "equiv":
+        left, right = _ordered(expr.args)
+        text = f"{_to_text(left, own + 1, name)} <-> {_to_text(right, own + 1, name)}"
+    else:
+        op = " & " if kind == "and" else " | "
+        text = op.join(_to_text(a, own + 1, name) for a in _ordered(expr.args))
+    return f"({text})" if own < needed else text
+
+
+def _ordered(args: Iterable[sympy.Basic]) -> list[sympy.Basic]:
+    return sorted(args, key=sympy.default_sort_key)
+
+
+def simplified_label(guard: Guard) -> str:
+    """The thesis's simplified form (6.2): each conjunction shows its non-negated
+    propositions only, e.g. ``empty ∧ finished`` for ``empty ∧ ¬error ∧ finished``.
+
+    A conjunction without positive literals is shown in full.
+    """
+    if guard is sympy.true:
+        return "true"
+    if guard is sympy.false:
+        return "false"
+    dnf = boolalg.to_dnf(guard, simplify=False)
+    terms = dnf.args if isinstance(dnf, boolalg.Or) else (dnf,)
+    shown = []
+    for term in _ordered(terms):
+        literals = term.args if isinstance(term, boolalg.And) else (term,)
+        positive = sorted(str(x) for x in literals if isinstance(x, sympy.Symbol))
+        shown.append(" ∧ ".join(positive) if positive else _unicode(term))
+    return " ∨ ".join(dict.fromkeys(shown))
+
+
+def _unicode(expr: sympy.Basic) -> str:
+    return to_text(expr).replace("!", "¬").replace(" & ", " ∧ ").replace(" | ", " ∨ ")
+
+
+def valuations(propositions: Sequence[str]) -> list[Valuation]:
+    """All 2^|P| valuations, in binary order."""
+    return [
+        frozenset(p for p, b in zip(propositions, bits, strict=True) if b)
+        for bits in itertools.product((False, True), repeat=len(propositions))
+    ]

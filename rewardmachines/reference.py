@@ -1,0 +1,181 @@
+"""Read and write the text format of the reference reward-machine code
+(Toro Icarte et al.'s ``reward_machines``), with a real parser and no ``eval``.
+
+The format: line 1 the initial state, line 2 a list of terminal states, then one
+transition per line, ``(u1, u2, 'dnf formula', ConstantRewardFunction(r))``, where the
+formula is a DNF over ``&``, ``|``, ``!`` and proposition names (or ``True``). ``#``
+starts a comment. As in the reference loader, transitions out of terminal states are
+ignored. States become the strings ``"0"``, ``"1"``, ...
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import sympy
+from sympy.logic import boolalg
+
+from rewardmachines.dsl import parse_formula
+from rewardmachines.errors import DSLError, RewardMachineError
+from rewardmachines.formulas import propositions_of
+from rewardmachines.machine import RewardMachine, Transition
+
+_INT = re.compile(r"-?\d+")
+_LIST = re.compile(r"\[\s*(-?\d+(\s*,\s*-?\d+)*)?\s*,?\s*\]")
+_EDGE = re.compile(
+    r"\(\s*(-?\d+)\s*,\s*(-?\d+)\s*,\s*(?P<q>['\"])(?P<formula>.*?)(?P=q)\s*,\s*"
+    r"(?P<fn>[A-Za-z_]\w*)\s*\((?P<args>[^()]*)\)\s*\)"
+)
+_NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
+
+
+def _strip_comment(line: str) -> str:
+    quote: str | None = None
+    for i, ch in enumerate(line):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#":
+            return line[:i].rstrip()
+    return line.rstrip()
+
+
+def read_reference(text: str, *, path: str = "<string>", name: str | None = None) -> RewardMachine:
+    """Parse the reference format into an (episodic) :class:`RewardMachine`."""
+    raw = text.splitlines()
+    numbered = [(i + 1, _strip_comment(line)) for i, line in enumerate(raw)]
+    numbered = [(n, line.strip()) for n, line in numbered if line.strip()]
+
+    def fail(message: str, line: int, column: int = 1) -> DSLError:
+        return DSLError(message, path=path, line=line, column=column, source_line=raw[line - 1])
+
+    if len(numbered) < 2:
+        raise DSLError(
+            "expected the initial state and the list of terminal states", path=path, line=1
+        )
+    (first_no, first), (second_no, second) = numbered[0], numbered[1]
+    if not _INT.fullmatch(first):
+        raise fail(f"the initial state must be an integer, not {first!r}", first_no)
+    if not _LIST.fullmatch(second):
+        raise fail(f"expected a list of terminal states like [2, 3], not {second!r}", second_no)
+    terminal = {int(x) for x in _INT.findall(second)}
+    initial = int(first)
+    mentioned: set[int] = {initial} | terminal
+    transitions: list[Transition] = []
+    for number, line in numbered[2:]:
+        match = _EDGE.fullmatch(line)
+        if match is None:
+            raise fail("expected (u1, u2, 'formula', ConstantRewardFunction(r))", number)
+        u1, u2 = int(match.group(1)), int(match.group(2))
+        mentioned |= {u1, u2}
+        if match.group("fn") != "ConstantRewardFunction":
+            raise fail(
+                f"reward function {match.group('fn')}() is not supported "
+                "(only ConstantRewardFunction)",
+                number,
+                match.start("fn") + 1 + (len(raw[number - 1]) - len(raw[number - 1].lstrip())),
+            )
+        args = match.group("args").strip()
+        if not _NUMBER.fullmatch(args):
+            raise fail(f"ConstantRewardFunction needs one number, not {args!r}", number)
+        if u1 in terminal:
+            continue  # the reference loader skips transitions out of terminal states
+        formula_text = match.group("formula").strip()
+        try:
+            guard = (
+                sympy.true
+                if formula_text == "True"
+                else sympy.false
+                if formula_text == "False"
+                else parse_formula(formula_text, path=path)
+            )
+        except DSLError as error:
+            offset = match.start("formula") + (len(raw[number - 1]) - len(raw[number - 1].lstrip()))
+            raise fail(error.message, number, offset + (error.column or 1)) from None
+        transitions.append(Transition(str(u1), str(u2), guard, float(args)))
+    states = [str(u) for u in sorted(mentioned)]
+    propositions: list[str] = sorted(set().union(*(propositions_of(t.guard) for t in transitions)))
+    try:
+        return RewardMachine(
+            name=name,
+            states=states,
+            propositions=propositions,
+            initial=str(initial),
+            terminal={str(u) for u in terminal},
+            transitions=transitions,
+        )
+    except RewardMachineError as error:
+        raise DSLError(str(error), path=path) from None
+
+
+def load_reference(path: str | Path) -> RewardMachine:
+    location = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DSLError("no such file", path=location) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise DSLError(f"cannot read the file ({error})", path=location) from None
+    return read_reference(text, path=location)
+
+
+def write_reference(machine: RewardMachine, *, drop_unsupported: bool = False) -> str:
+    """The machine in the reference format, states numbered in declaration order.
+
+    The format has no 𝓕, no δ_f and no ``assume``: such a machine raises
+    :class:`RewardMachineError` unless ``drop_unsupported`` is set.
+    """
+    lost = []
+    if machine.accepting:
+        lost.append("the Muller table 𝓕")
+    if machine.forwarding_transitions():
+        lost.append("the forwarding δ_f")
+    if machine.assume is not sympy.true:
+        lost.append("the assume formula")
+    if lost and not drop_unsupported:
+        raise RewardMachineError(
+            "the reference format cannot express "
+            + " and ".join(lost)
+            + " (pass drop_unsupported=True to leave them out)"
+        )
+    number = {u: i for i, u in enumerate(machine.states)}
+    terminal = sorted(number[u] for u in machine.terminal)
+    lines = [f"{number[machine.initial]} # initial state", f"{terminal} # terminal states"]
+    for t in machine.delta_u_transitions():
+        formula = _dnf_text(t.guard)
+        if formula is None:
+            continue  # a guard that never holds
+        reward = int(t.reward) if t.reward.is_integer() else t.reward
+        lines.append(
+            f"({number[t.source]},{number[t.target]},'{formula}',ConstantRewardFunction({reward}))"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _dnf_text(guard: sympy.Basic) -> str | None:
+    if guard is sympy.true:
+        return "True"
+    dnf = boolalg.to_dnf(guard, simplify=len(propositions_of(guard)) <= 8)
+    if dnf is sympy.false:
+        return None
+    if dnf is sympy.true:
+        return "True"
+    for name in propositions_of(dnf):
+        if not re.fullmatch(r"[A-Za-z_]\w*", name):
+            raise RewardMachineError(
+                f"proposition {name!r} cannot be written in the reference format"
+            )
+    terms = dnf.args if isinstance(dnf, boolalg.Or) else (dnf,)
+    written = []
+    for term in sorted(terms, key=sympy.default_sort_key):
+        literals = term.args if isinstance(term, boolalg.And) else (term,)
+        written.append(
+            "&".join(
+                f"!{lit.args[0]}" if isinstance(lit, boolalg.Not) else str(lit)
+                for lit in sorted(literals, key=lambda x: str(x).lstrip("~"))
+            )
+        )
+    return "|".join(written)

@@ -1,0 +1,172 @@
+import contextlib
+
+import pytest
+import sympy
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rewardmachines import (
+    BUILTIN,
+    DSLError,
+    RewardMachine,
+    RewardMachineError,
+    builtin,
+    load,
+    parse,
+    parse_formula,
+    to_dsl,
+)
+from rewardmachines.library import builtin_path, two_gripper_machine
+from tests.rm_strategies import machines
+
+MINIMAL = """propositions a, b
+states s, t
+initial s
+s -> t : a / 1
+t -> s : else
+"""
+
+
+def test_minimal_machine() -> None:
+    m = parse(MINIMAL)
+    assert m.states == ("s", "t")
+    assert m.kind == "episodic"
+    assert m.delta("s", {"a"}) == ("t", 1.0)
+    assert m.delta("t", {"a"}) == ("s", 0.0)
+
+
+def test_inferred_states_and_propositions() -> None:
+    m = parse('initial "A b"\n"A b" -> c : x & !y / 2\nc -> "A b" : y\n')
+    assert m.states == ("A b", "c")
+    assert m.propositions == ("x", "y")
+
+
+def test_formula_syntax() -> None:
+    a, b, c = sympy.symbols("a b c")
+    assert parse_formula("a -> b -> c") == sympy.Implies(a, sympy.Implies(b, c))
+    assert parse_formula("a & b | c") == sympy.Or(sympy.And(a, b), c)
+    assert parse_formula("!(a <-> b)") == sympy.Not(sympy.Equivalent(a, b))
+    assert parse_formula("true & a") == a
+    assert parse_formula("empty(g1) & error") == sympy.And(
+        sympy.Symbol("empty(g1)"), sympy.Symbol("error")
+    )
+
+
+# (text, expected message, line, column)
+BAD_INPUTS = [
+    ("states s\ninitial s\ns -> s : a &\n", "ends too early", 3, 13),
+    ("states s\ninitial s\ns -> s : a & / 1\n", "unexpected '/'", 3, 14),
+    ("states s\ninitial s\ns -> s : a @ b\n", "unexpected character '@'", 3, 12),
+    ("states s\ninitial t\n", "unknown state 't'", 2, 9),
+    ("propositions a\ninitial s\ns -> s : b\n", "unknown proposition 'b'", 3, 10),
+    ("states s, s\ninitial s\n", "state 's' is declared twice", 1, 11),
+    ("propositions a, a\ninitial s\n", "proposition 'a' is declared twice", 1, 17),
+    ("initial s\ninitial s\n", "'initial' is declared twice", 2, 1),
+    ("s -> s : true\n", "missing 'initial'", 1, 1),
+    ("initial s\nterminal s\ns -> s : true\n", "terminal state 's' has no δ_u", 3, 3),
+    ("initial s\nt ~> s : true\n", "'~>' (forwarding, δ_f) must leave a terminal state", 2, 3),
+    ("initial s\ns -> s : else\ns -> s : else\n", "already has an 'else'", 3, 10),
+    ("initial s\ns -> s : a / 1e999\n", "not a finite number", 2, 14),
+    ('initial "s\n', "unexpected character", 1, 9),
+    ("initial s\naccept {}\n", "unexpected '}'", 2, 9),
+    ("initial s\ns -> s : a / x\n", "expected a number", 2, 14),
+]
+
+
+@pytest.mark.parametrize(("text", "message", "line", "column"), BAD_INPUTS)
+def test_bad_input_names_its_place(text: str, message: str, line: int, column: int) -> None:
+    with pytest.raises(DSLError) as info:
+        parse(text, path="m.rm")
+    error = info.value
+    assert message in str(error)
+    assert (error.line, error.column) == (line, column), str(error)
+    assert str(error).startswith(f"m.rm:{line}:{column}: ")
+    assert "\n" not in str(error)
+    if error.source_line is not None:
+        assert error.excerpt().splitlines()[1].index("^") == column - 1 + 4
+
+
+def test_missing_file() -> None:
+    with pytest.raises(DSLError, match=r"no-such\.rm: no such file"):
+        load("no-such.rm")
+
+
+@pytest.mark.parametrize("name", sorted(BUILTIN))
+def test_builtin_round_trip(name: str) -> None:
+    machine = builtin(name)
+    assert parse(to_dsl(machine)) == machine
+    assert load(builtin_path(name)) == machine
+
+
+def test_gantry_file_is_the_derived_machine() -> None:
+    assert builtin("gantry") == two_gripper_machine()
+
+
+@settings(max_examples=150)
+@given(machines())
+def test_print_then_parse_gives_an_equal_machine(machine: RewardMachine) -> None:
+    assert parse(to_dsl(machine)) == machine
+
+
+TOKENS = st.sampled_from(
+    [
+        "initial",
+        "states",
+        "terminal",
+        "accept",
+        "assume",
+        "propositions",
+        "name",
+        "->",
+        "~>",
+        ":",
+        "/",
+        "{",
+        "}",
+        ",",
+        "(",
+        ")",
+        "!",
+        "&",
+        "|",
+        "<->",
+        "else",
+        "true",
+        "s",
+        "t",
+        "a",
+        '"q r"',
+        "1",
+        "-2.5",
+        "\n",
+        " ",
+        "#c\n",
+        "@",
+        '"',
+    ]
+)
+
+
+@settings(max_examples=300)
+@given(st.one_of(st.text(max_size=60), st.lists(TOKENS, max_size=25).map(" ".join)))
+def test_parser_raises_only_its_own_error(text: str) -> None:
+    with contextlib.suppress(DSLError):
+        parse(text)
+
+
+@pytest.mark.parametrize(
+    "formula", ["!" * 5000 + "a", "(a & " * 3000 + "a" + ")" * 3000, "(" * 5000 + "a" + ")" * 5000]
+)
+def test_deep_nesting_never_crashes(formula: str) -> None:
+    try:
+        machine = parse("initial s\ns -> s : " + formula)
+    except DSLError as error:
+        assert "nested too deeply" in str(error)
+    else:
+        assert machine.states == ("s",)
+
+
+def test_printer_refuses_unwritable_propositions() -> None:
+    machine = RewardMachine(states=["s"], propositions=["has key"], initial="s", transitions=[])
+    with pytest.raises(RewardMachineError, match="'has key' cannot be written"):
+        to_dsl(machine)

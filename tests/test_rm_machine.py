@@ -1,0 +1,181 @@
+import pytest
+import sympy
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from automata import Lasso, NondeterminismError, read_hoa
+from rewardmachines import RewardMachine, RewardMachineError, Transition, builtin, parse
+from rewardmachines.formulas import valuations as all_valuations
+from tests.rm_strategies import machines, valuations
+
+LE, LFU, LFP = "Loader empty", "Loader filled (unprocessed)", "Loader filled (processed)"
+
+
+@pytest.fixture
+def running() -> RewardMachine:
+    return builtin("running-example")
+
+
+def test_step_follows_algorithm_4(running: RewardMachine) -> None:
+    # Lines 11-12: δ_u and δ_r.
+    step = running.step(LE, {"filled_unprocessed"})
+    assert (step.target, step.reward, step.terminal, step.passed) == (LFU, 1.0, False, None)
+    # Entering F is terminal; lines 34-37: δ_f forwards on σ⁺, the forwarding pays 0.
+    step = running.step(
+        LFU, {"filled_unprocessed", "error"}, forward_valuation={"filled_unprocessed"}
+    )
+    assert step.terminal and step.passed == "Error" and step.reached == "Error"
+    assert step.target == LFU and step.forwarded
+    assert step.reward == 0.0
+    # σ⁺ decides where δ_f forwards, not σ.
+    assert running.step(LFU, {"filled_unprocessed", "error"}, {"empty"}).target == LE
+
+
+def test_episodic_machine_stays_in_F() -> None:
+    episodic = builtin("running-example-episodic")
+    step = episodic.step(LFP, {"empty", "finished"})
+    assert (step.target, step.reward, step.terminal, step.forwarded) == (
+        "Finished",
+        5.0,
+        True,
+        False,
+    )
+
+
+def test_delta_and_forward_are_separate(running: RewardMachine) -> None:
+    assert running.delta(LFP, {"empty", "finished"}) == (LE, 5.0)
+    assert running.forward("Error", {"filled_processed"}) == LFP
+    with pytest.raises(RewardMachineError, match="terminal state 'Error'"):
+        running.delta("Error", {"empty"})
+    with pytest.raises(RewardMachineError, match="only defined on terminal states"):
+        running.forward(LE, {"empty"})
+
+
+def test_falling_off_is_not_terminal() -> None:
+    machine = parse("initial s\nterminal F\ns -> F : a\ns -> s : b & !a\n")
+    assert machine.delta("s", set()) is None
+    with pytest.raises(RewardMachineError, match=r"no transition for \{\}"):
+        machine.step("s", set())
+    assert not machine.accepts([set()])
+
+
+def test_nondeterminism_is_reported() -> None:
+    machine = parse("initial s\ns -> s : a / 1\ns -> t : a | b / 2\n")
+    with pytest.raises(NondeterminismError, match=r"both hold for \{a\}"):
+        machine.delta("s", {"a"})
+
+
+def test_finite_and_infinite_acceptance(running: RewardMachine) -> None:
+    # 8.2: a finite word is accepted iff its run ends in F ...
+    assert running.accepts([{"empty"}, {"empty", "error"}])
+    assert not running.accepts([{"filled_unprocessed"}])
+    # ... an infinite one iff its inf-set is in 𝓕.
+    cycle = [
+        frozenset({"filled_unprocessed"}),
+        frozenset({"empty"}),
+        frozenset({"filled_processed"}),
+        frozenset({"empty", "finished"}),
+    ]
+    assert running.accepts(Lasso([], cycle))
+    assert running.inf_set(Lasso([], cycle)) == {LE, LFU, LFP}
+    # Only LE and LFP recur: not in 𝓕 (the thesis's example in 8.2).
+    assert not running.accepts(Lasso([], cycle[2:]))
+    # Errors forever: Error recurs, which no 𝓕 set holds.
+    assert not running.accepts(Lasso([], [frozenset({"empty", "error"})]))
+
+
+def test_run_records_passed_terminal_states(running: RewardMachine) -> None:
+    run = running.run(
+        [{"filled_unprocessed"}, {"error", "filled_unprocessed"}, {"filled_unprocessed"}]
+    )
+    assert run is not None
+    assert run.states == (LE, LFU, "Error", LFU)
+    assert run.passed == ("Error",)
+    assert run.rewards == (1.0, 0.0, 0.0)
+
+
+@settings(max_examples=150, deadline=None)
+@given(machines(), st.data())
+def test_accepts_agrees_with_the_muller_automaton(
+    machine: RewardMachine, data: st.DataObject
+) -> None:
+    props = list(machine.propositions)
+    word = Lasso(
+        data.draw(st.lists(valuations(props), max_size=3)),
+        data.draw(st.lists(valuations(props), min_size=1, max_size=3)),
+    )
+    try:
+        automaton = machine.to_muller_automaton(alphabet=all_valuations(props))
+    except NondeterminismError:
+        assume(False)  # a nondeterministic machine has no deterministic automaton
+        return
+    assert machine.accepts(word) == automaton.accepts(word)
+
+
+def test_conversions(running: RewardMachine) -> None:
+    mealy = running.to_mealy()
+    word = [frozenset({"filled_unprocessed"}), frozenset({"empty"})]
+    assert mealy.transduce(word) == (1.0, 2.0)
+    dfa = running.to_dfa()
+    assert dfa.accepts([frozenset({"empty", "error"})])
+    hoa = running.to_hoa()
+    automaton = read_hoa(hoa)
+    lasso = Lasso([], [*word, frozenset({"filled_processed"}), frozenset({"empty", "finished"})])
+    assert automaton.accepts(lasso) == running.accepts(lasso) is True
+
+
+def test_cross_product_and_product_step(running: RewardMachine) -> None:
+    assert running.cross_product(["IN", "OUT"]) == [
+        (s, u) for s in ["IN", "OUT"] for u in (LE, LFU, LFP)
+    ]
+
+    def labelling(u: str, s: object, a: object, s2: object) -> set[str]:
+        if a == "bad":
+            return {"error", "empty"}
+        return {"filled_unprocessed"} if u == LE else {"empty"}
+
+    assert running.product_step(labelling, ("IN", LE), "load", "IN") == (("IN", LFU), 1.0, False)
+    assert running.product_step(labelling, ("IN", LE), "bad", "IN") == (("IN", LE), 0.0, True)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"initial": "nowhere"}, "initial state: unknown state 'nowhere'"),
+        ({"states": ["s", "s"]}, "state 's' is declared twice"),
+        ({"terminal": ["x"]}, "terminal state: unknown state 'x'"),
+        ({"accepting": [[]]}, "accepting set 1 is empty"),
+        ({"transitions": [Transition("s", "s", sympy.Symbol("zz"))]}, "unknown proposition 'zz'"),
+        ({"transitions": [Transition("s", "s", sympy.true, float("nan"))]}, "finite"),
+        ({"transitions": [Transition("s", "q", sympy.true)]}, "target: unknown state 'q'"),
+        ({"transitions": [Transition("s", "s", forwarding=True)]}, "must leave a terminal"),
+        ({"assume": 3}, "must be a sympy Boolean"),
+    ],
+)
+def test_constructor_validation(kwargs: dict[str, object], message: str) -> None:
+    arguments: dict[str, object] = {
+        "states": ["s"],
+        "propositions": ["a"],
+        "initial": "s",
+        "transitions": [],
+    }
+    arguments.update(kwargs)
+    with pytest.raises(RewardMachineError, match=message):
+        RewardMachine(**arguments)  # type: ignore[arg-type]
+
+
+def test_immutable(running: RewardMachine) -> None:
+    with pytest.raises(AttributeError):
+        running.initial = "Error"  # type: ignore[misc]
+
+
+def test_guards_are_normalised() -> None:
+    a, b = sympy.symbols("a b")
+    machine = RewardMachine(
+        states=["s"],
+        propositions=["a", "b"],
+        initial="s",
+        transitions=[Transition("s", "s", sympy.Xor(a, b))],
+    )
+    assert machine.transitions[0].guard == sympy.Not(sympy.Equivalent(a, b))
+    assert parse(machine.to_dsl()) == machine
