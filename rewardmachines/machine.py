@@ -138,6 +138,8 @@ class RewardMachine:
         self.transitions: tuple[Transition, ...] = self._complete_otherwise(
             [self._transition(t) for t in transitions]
         )
+        # Valuations repeat a lot in RL: remember which transition each one takes.
+        self._taken: dict[tuple[str, bool, Valuation], Transition | None] = {}
         self._outgoing: dict[str, list[Transition]] = {u: [] for u in self.states}
         for t in self.transitions:
             self._outgoing[t.source].append(t)
@@ -265,6 +267,9 @@ class RewardMachine:
 
     # ------------------------------------------------------------------ semantics
     def _take(self, state: str, valuation: Valuation, forwarding: bool) -> Transition | None:
+        key = (state, forwarding, valuation)
+        if key in self._taken:
+            return self._taken[key]
         matching = [
             t
             for t in self._outgoing[state]
@@ -275,7 +280,8 @@ class RewardMachine:
                 f"state {state!r}: guards {matching[0].label()!r} and {matching[1].label()!r} "
                 f"both hold for {format_valuation(valuation)}"
             )
-        return matching[0] if matching else None
+        taken = self._taken[key] = matching[0] if matching else None
+        return taken
 
     def delta(self, state: str, valuation: Iterable[str]) -> tuple[str, float] | None:
         """δ_u and δ_r out of a non-terminal state: ``(next, reward)``, or ``None`` when
