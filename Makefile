@@ -28,7 +28,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 
 typecheck: $(STAMP)
-	$(VENV)/bin/mypy --strict automata rewardmachines gantry
+	$(VENV)/bin/mypy --strict automata rewardmachines gantry rl
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_automata.py
