@@ -216,3 +216,16 @@ def test_basic_approach_never_errs_with_the_mask(tmp_path: Path) -> None:
     trainer = Trainer(env, small_config(approach="basic", episodes=2), tmp_path)
     trainer.train()
     assert all(row["errors"] == 0 for row in read_metrics(tmp_path))
+
+
+def test_patrol_example_learns_a_trace_that_meets_the_muller_condition() -> None:
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "examples/patrol.py", "--episodes", "150"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "meets the Muller condition 𝓕: True" in result.stdout
