@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -26,7 +26,7 @@ class PatrolGrid(gym.Env[np.ndarray, int]):
     """A 5x5 grid; actions up, down, left, right; A, B, C in three corners."""
 
     SIZE = 5
-    PLACES = {"at_a": (0, 0), "at_b": (0, 4), "at_c": (4, 4)}
+    PLACES: ClassVar[dict[str, tuple[int, int]]] = {"at_a": (0, 0), "at_b": (0, 4), "at_c": (4, 4)}
 
     def __init__(self, horizon: int = 200) -> None:
         self.horizon = horizon
