@@ -1,11 +1,15 @@
-"""The main job in small, on built-in defaults: the automata core, then the thesis's
-reward machines checked, decided and drawn. Outputs go to ``out/``.
+"""The main job in small, on built-in defaults: the automata core; the thesis's reward
+machines checked, decided and drawn; the adjusted approach trained on the gantry cell for
+a few minutes (``DEMO_MINUTES``, default 3) and evaluated beside the greedy baseline.
+Outputs go to ``out/``.
 
 Run with ``make demo``.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 from pathlib import Path
 
 from automata import (
@@ -96,13 +100,34 @@ def reward_machines(out: Path) -> None:
         print(f"drew {path}")
 
 
+def gantry_training(out: Path) -> None:
+    from gantry.bound import throughput_bound
+    from gantry.experiments import eval_main, train_main
+    from gantry.sim import main as sim_main
+
+    minutes = os.environ.get("DEMO_MINUTES", "3")
+    run = out / "demo-adjusted"
+    if run.exists():
+        shutil.rmtree(run)
+    print(f"== training the adjusted approach for {minutes} minute(s) ==")
+    train_main(["--approach", "adjusted", "--minutes", minutes, "--seed", "0", "--out", str(run)])
+    print("== evaluating the application model ==")
+    eval_main([str(run), "--episodes", "20", "--hours", "2"])
+    print("== the greedy baseline, same episodes ==")
+    sim_main(["--policy", "greedy", "--episodes", "20", "--seed", "10000"])
+    bound = throughput_bound()
+    print(f"best possible without failures: {bound.parts_per_hour:.2f} parts/h")
+
+
 def main() -> None:
     out = Path("out")
     out.mkdir(exist_ok=True)
     automata_tour()
     print("== reward machines ==")
     reward_machines(out)
-    print(f"\noutputs are in {out.resolve()}")
+    gantry_training(out)
+    print(f"\noutputs are in {out.resolve()}: diagrams, demo-adjusted/ (metrics.jsonl,")
+    print("checkpoint.pt, application_model.pt, evaluation.json)")
 
 
 if __name__ == "__main__":
