@@ -1,0 +1,84 @@
+"""Summarise gantry-train/gantry-eval runs as the Markdown table of docs/results.md.
+
+Run: ``python benchmarks/results_table.py RUN_DIR ...`` (each with settings.json,
+metrics.jsonl and evaluation.json).
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import sys
+from pathlib import Path
+
+
+def summary(run: Path) -> dict[str, object]:
+    settings = json.loads((run / "settings.json").read_text())
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines() if line]
+    evaluation = json.loads((run / "evaluation.json").read_text())
+    app = [r for r in rows if r["application_updated"]]
+    last_app = app[-1] if app else None
+    first_delivery = next((r["episode"] for r in rows if r["throughput"] > 0), None)
+    failure = next((r for r in rows if r["first_failure_episode"] is not None), None)
+    return {
+        "run": run.name,
+        "approach": settings["approach"],
+        "episodes": len(rows),
+        "wall_minutes": sum(r["wall_seconds"] for r in rows) / 60,
+        "app_episode": last_app["episode"] if last_app else None,
+        "app_actions": last_app["actions_total"] if last_app else None,
+        "app_experiences": last_app["experiences_total"] if last_app else None,
+        "first_delivery": first_delivery,
+        "first_failure": failure["first_failure_episode"] if failure else None,
+        "first_failure_epsilon": rows[failure["first_failure_episode"]]["epsilon"]
+        if failure
+        else None,
+        "validation": evaluation["episodes"]["throughput_mean"],
+        "validation_sd": evaluation["episodes"]["throughput_sd"],
+        "long_run": evaluation["long_run"]["throughput"],
+        "meets_muller": evaluation["long_run"].get("meets_muller"),
+        "cycle": evaluation["cycle"],
+    }
+
+
+def main() -> None:
+    runs = [summary(Path(d)) for d in sys.argv[1:]]
+    print(
+        "| run | episodes | wall min | validation /h (sd) | 10 h run /h | app. model episode | "
+        "actions | experiences | first delivery | first failure (ε) | trace meets 𝓕 |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in runs:
+        eps = (
+            f"{r['first_failure']} ({r['first_failure_epsilon']:.2f})"
+            if r["first_failure"] is not None
+            else "—"
+        )
+        cells = [
+            str(r["run"]),
+            str(r["episodes"]),
+            f"{r['wall_minutes']:.1f}",
+            f"{r['validation']:.2f} ({r['validation_sd']:.1f})",
+            f"{r['long_run']:.2f}",
+            str(r["app_episode"]),
+            f"{r['app_actions']:,}" if r["app_actions"] is not None else "—",
+            f"{r['app_experiences']:,}" if r["app_experiences"] is not None else "—",
+            str(r["first_delivery"]),
+            eps,
+            str(r["meets_muller"]),
+        ]
+        print("| " + " | ".join(cells) + " |")
+    by_approach: dict[str, list[float]] = {}
+    for r in runs:
+        by_approach.setdefault(str(r["approach"]), []).append(float(r["validation"]))  # type: ignore[arg-type]
+    print()
+    for approach, values in by_approach.items():
+        sd = statistics.pstdev(values) if len(values) > 1 else 0.0
+        mean = statistics.fmean(values)
+        print(
+            f"- {approach}: validation mean over {len(values)} seed(s) {mean:.2f} /h, sd {sd:.2f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
