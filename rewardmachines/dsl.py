@@ -65,18 +65,21 @@ def _parser() -> Lark:
     return _PARSER
 
 
-def load(path: str | Path) -> RewardMachine:
-    """Read a machine from a file; a missing or unreadable file is a :class:`DSLError`."""
-    location = str(path)
+def read_machine_file(path: str | Path) -> str:
+    """A machine file's text; a missing or unreadable file is a :class:`DSLError`."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise DSLError("no such file", path=location) from None
+        raise DSLError("no such file", path=str(path)) from None
     except (OSError, UnicodeDecodeError) as error:
         raise DSLError(
-            f"cannot read the file ({error.__class__.__name__}: {error})", path=location
+            f"cannot read the file ({error.__class__.__name__}: {error})", path=str(path)
         ) from None
-    return parse(text, path=location)
+
+
+def load(path: str | Path) -> RewardMachine:
+    """Read a machine from a file in the language."""
+    return parse(read_machine_file(path), path=str(path))
 
 
 def parse(text: str, *, path: str = "<string>") -> RewardMachine:

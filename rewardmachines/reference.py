@@ -16,7 +16,7 @@ from pathlib import Path
 import sympy
 from sympy.logic import boolalg
 
-from rewardmachines.dsl import parse_formula
+from rewardmachines.dsl import parse_formula, read_machine_file
 from rewardmachines.errors import DSLError, RewardMachineError
 from rewardmachines.formulas import propositions_of
 from rewardmachines.machine import RewardMachine, Transition
@@ -112,14 +112,7 @@ def read_reference(text: str, *, path: str = "<string>", name: str | None = None
 
 
 def load_reference(path: str | Path) -> RewardMachine:
-    location = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DSLError("no such file", path=location) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise DSLError(f"cannot read the file ({error})", path=location) from None
-    return read_reference(text, path=location)
+    return read_reference(read_machine_file(path), path=str(path))
 
 
 def write_reference(machine: RewardMachine, *, drop_unsupported: bool = False) -> str:

@@ -106,34 +106,28 @@ def test_forwarding_rules() -> None:
     assert status(parse(base + "E ~> s : true / 0\n"), "forwarding δ_f") == PASS
     pays = check(parse(base + "E ~> s : true / 3\n")).result("forwarding δ_f")
     assert pays.status == FAIL and "pays 3" in pays.detail
-    into_f = RewardMachine(
-        states=["s", "t", "E", "G"],
-        propositions=["a"],
-        initial="s",
-        terminal={"E", "G"},
-        accepting=[["s", "t"]],
-        transitions=[
-            Transition("s", "t", sympy.Symbol("a")),
-            Transition("t", "s", sympy.true),
-            Transition("s", "E", ~sympy.Symbol("a")),
-            Transition("E", "G", forwarding=True),
-            Transition("G", "s", forwarding=True),
-        ],
+
+    def two_terminal_states(*forwards: Transition) -> RewardMachine:
+        a = sympy.Symbol("a")
+        return RewardMachine(
+            states=["s", "t", "E", "G"],
+            propositions=["a"],
+            initial="s",
+            terminal={"E", "G"},
+            accepting=[["s", "t"]],
+            transitions=[
+                Transition("s", "t", a),
+                Transition("t", "s", sympy.true),
+                Transition("s", "E", ~a),
+                *forwards,
+            ],
+        )
+
+    into_f = two_terminal_states(
+        Transition("E", "G", forwarding=True), Transition("G", "s", forwarding=True)
     )
     assert "leads into F" in check(into_f).result("forwarding δ_f").detail
-    partial = into_f.__class__(
-        states=["s", "t", "E", "G"],
-        propositions=["a"],
-        initial="s",
-        terminal={"E", "G"},
-        accepting=[["s", "t"]],
-        transitions=[
-            Transition("s", "t", sympy.Symbol("a")),
-            Transition("t", "s", sympy.true),
-            Transition("s", "E", ~sympy.Symbol("a")),
-            Transition("E", "s", forwarding=True),
-        ],
-    )
+    partial = two_terminal_states(Transition("E", "s", forwarding=True))
     assert "'G' has no δ_f" in check(partial).result("forwarding δ_f").detail
 
 
