@@ -229,3 +229,20 @@ def test_patrol_example_learns_a_trace_that_meets_the_muller_condition() -> None
         check=True,
     )
     assert "meets the Muller condition 𝓕: True" in result.stdout
+
+
+def test_a_requested_stop_saves_a_checkpoint_that_resumes(tmp_path: Path) -> None:
+    """Ctrl-C sets stop_requested: the episode finishes, a checkpoint is written."""
+    torch.set_num_threads(1)
+    Trainer(gantry_env(), small_config(checkpoint_every=100), tmp_path / "whole").train()
+    trainer = Trainer(gantry_env(), small_config(checkpoint_every=100), tmp_path / "stopped")
+
+    def stop_after_first(record: dict[str, Any]) -> None:
+        trainer.stop_requested = True
+
+    trainer.train(on_episode=stop_after_first)
+    assert trainer.episode == 1
+    resumed = Trainer(gantry_env(), small_config(checkpoint_every=100), tmp_path / "stopped")
+    resumed.resume()
+    resumed.train()
+    assert read_metrics(tmp_path / "whole") == read_metrics(tmp_path / "stopped")
