@@ -131,8 +131,11 @@ class GreedyAgent:
     def __init__(self, out: Path) -> None:
         settings = json.loads((out / "settings.json").read_text())
         self.approach = settings["approach"]
+        # In use the cell goes on after an error, so every reward-machine policy is
+        # evaluated on the continuing (adjusted) wrapper, whichever mode trained it.
+        self.eval_approach = "basic" if self.approach == "basic" else "adjusted"
         self.config = DQNConfig(**settings["dqn"])
-        env = make_env(self.approach, "thesis")
+        env = make_env(self.eval_approach, "thesis")
         assert isinstance(env.observation_space, gym.spaces.Box)
         self.net = q_network(int(env.observation_space.shape[0]), 9, self.config)
         self.net.load_state_dict(torch.load(out / "application_model.pt"))
@@ -155,7 +158,7 @@ def evaluate(
     def run(
         config: CellConfig, run_seed: int
     ) -> tuple[float, list[str], list[int], int, gym.Env[Any, int]]:
-        env = make_env(agent.approach, "thesis", config)
+        env = make_env(agent.eval_approach, "thesis", config)
         obs, info = env.reset(seed=run_seed)
         trace: list[str] = []
         actions: list[int] = []
@@ -216,7 +219,7 @@ def _period(sequence: Sequence[object]) -> int | None:
 
 def _scenario(agent: GreedyAgent, stations: tuple[int, ...]) -> str:
     """Fail the given stations after a warm-up and report the policy's next actions."""
-    env = make_env(agent.approach, "thesis", CellConfig(failures=False))
+    env = make_env(agent.eval_approach, "thesis", CellConfig(failures=False))
     obs, info = env.reset(seed=77)
     for _ in range(60):
         mask = info.get("action_mask") if agent.approach == "basic" else None

@@ -49,3 +49,9 @@ def test_smoothing() -> None:
     assert smooth[9] == 0.0 and 0 < smooth[10] < 10 and smooth[-1] > 9.9
     tri = triangular(values, window=4)
     assert len(tri) == len(values) and tri[0] == 0.0 and tri[-1] == 10.0
+
+
+def test_original_approach_is_evaluated_on_the_continuing_cell(tmp_path: Path) -> None:
+    out = tmp_path / "original"
+    assert train_main(["--approach", "original", "--episodes", "2", "--out", str(out)]) == 0
+    assert eval_main([str(out), "--episodes", "2", "--hours", "0.2"]) == 0
