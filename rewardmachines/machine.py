@@ -11,7 +11,7 @@ F; an infinite word iff the set of states its run visits infinitely often is in 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Hashable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
@@ -478,9 +478,6 @@ class RewardMachine:
         from rewardmachines.render import svg_or_none
 
         return svg_or_none(self)
-
-    def iter_transitions(self) -> Iterator[Transition]:
-        yield from self.transitions
 
 
 def format_valuation(valuation: Iterable[str]) -> str:

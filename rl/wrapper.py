@@ -3,7 +3,7 @@ labelling function L(u, s, a, s'), with counterfactual experiences (CRM)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Hashable
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
@@ -249,7 +249,3 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         start = int(len(self.trace) * (1 - tail))
         inf = frozenset(self.trace[start:])
         return inf in self.machine.accepting, inf
-
-
-def hashable_observation(observation: NDArray[np.float32]) -> Hashable:
-    return tuple(int(x) for x in np.asarray(observation).round().astype(np.int64))
