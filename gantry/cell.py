@@ -259,6 +259,15 @@ class GantryCell:
             raise ValueError(f"gripper contents must be {self.config.grippers} values in 0..2")
         self.grippers = list(contents)
 
+    def fail_station(self, station: int, repair_after: float) -> None:
+        """Fail station 0 (A) or 1 (B) now, repaired ``repair_after`` seconds later
+        (scripted scenarios; the part on it is lost at repair, as with any failure)."""
+        self.stations[station] = S_FAILED
+        self._done_at[station] = self._fail_at[station] = INF
+        self._repair_at[station] = self.time + repair_after
+        self.failure_count += 1
+        self._update_next_event()
+
     @property
     def truncated(self) -> bool:
         return self.time >= self.config.episode_length

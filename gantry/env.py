@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from gantry.cell import ERROR_REASONS, OK, CellState, GantryCell, Snapshot, action_names, judge
+from gantry.cell import ERROR_REASONS, OK, CellState, GantryCell, Snapshot, action_names
 from gantry.config import POSITIONS, CellConfig
 
 Observation = NDArray[np.float32]
@@ -163,13 +163,6 @@ class GantryEnv(gym.Env[Observation, int]):
             return obs, outcome.reward, info
         finally:
             self.cell.restore(current)
-
-    def is_error(self, action: int) -> bool:
-        c = self.cell
-        return (
-            judge(action, c.location, c.queue > 0, c.stations, c.grippers, self.config.wait_rule)[0]
-            != OK
-        )
 
 
 _STATIONS: tuple[tuple[str, ...], ...] = ((), ("A",), ("B",), ("A", "B"))

@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from gantry.cell import S_FAILED, GantryCell, action_names
+from gantry.cell import GantryCell, action_names
 from gantry.config import CellConfig
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
@@ -226,11 +226,8 @@ def _scenario(agent: GreedyAgent, stations: tuple[int, ...]) -> str:
         obs, _, _, _, info = env.step(agent.act(obs, mask))
     cell: GantryCell = env.unwrapped.cell  # type: ignore[attr-defined]
     for i in stations:
-        cell.stations[i] = S_FAILED
-        cell._done_at[i] = cell._fail_at[i] = float("inf")
-        cell._repair_at[i] = cell.time + 60.0
-    cell._update_next_event()
-    obs = _refresh(env, obs)
+        cell.fail_station(i, repair_after=60.0)
+    obs = _refresh(env)
     names = action_names(2)
     taken, delivered_before = [], cell.delivered
     for _ in range(12):
@@ -243,10 +240,11 @@ def _scenario(agent: GreedyAgent, stations: tuple[int, ...]) -> str:
     )
 
 
-def _refresh(env: gym.Env[Any, int], obs: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
+def _refresh(env: gym.Env[Any, int]) -> np.ndarray[Any, Any]:
+    """The observation after the scenario changed the cell behind the environment's back."""
     base = env.unwrapped
     assert isinstance(base, GantryEnv)
-    fresh = base._observation()
+    fresh = base.encode(base.cell.state())
     if isinstance(env, RewardMachineEnv):
         return env.observation_of(fresh, env.u)
     return fresh

@@ -10,11 +10,20 @@ grippers. Out of a terminal state (Error), the label describes the real grippers
 
 from __future__ import annotations
 
-from gantry.cell import EMPTY, OK, PROCESSED, STATION_NAMES, UNPROCESSED, CellState, judge
+from gantry.cell import (
+    EMPTY,
+    GRIPPER_NAMES,
+    OK,
+    PROCESSED,
+    STATION_NAMES,
+    UNPROCESSED,
+    CellState,
+    judge,
+)
 from gantry.config import POSITIONS, CellConfig
 from rewardmachines.library import STATUSES, gripper_state_name
 
-_CONTENT = {"empty": EMPTY, "unprocessed": UNPROCESSED, "processed": PROCESSED}
+_CONTENT = {name: i for i, name in enumerate(GRIPPER_NAMES)}
 _STATUS_OF_CONTENT = {
     EMPTY: "empty",
     UNPROCESSED: "filled_unprocessed",
@@ -29,14 +38,9 @@ RUNNING_EXAMPLE_STATES = {
 }
 
 
-def _short(status: str) -> str:
-    return {"empty": "empty", "filled_unprocessed": "unprocessed", "filled_processed": "processed"}[
-        status
-    ]
-
-
+_CONTENT_OF_STATUS = {status: c for c, status in _STATUS_OF_CONTENT.items()}
 TWO_GRIPPER_STATES = {
-    gripper_state_name(s1, s2): (_CONTENT[_short(s1)], _CONTENT[_short(s2)])
+    gripper_state_name(s1, s2): (_CONTENT_OF_STATUS[s1], _CONTENT_OF_STATUS[s2])
     for s1 in STATUSES
     for s2 in STATUSES
 }

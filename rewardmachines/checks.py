@@ -391,18 +391,11 @@ def accepted_word(
 ) -> tuple[Valuation, ...] | None:
     """A shortest finite word of valuations whose run ends in F, or ``None``."""
     a = analysis or _Analysis(machine)
-    for target in sorted(machine.terminal, key=machine.states.index):
-        if target in a.reachable:
-            break
-    else:
+    paths = nx.single_source_shortest_path(a.graph, machine.initial)
+    ends = [paths[u] for u in machine.states if u in machine.terminal and u in paths]
+    if not ends:
         return None
-    best: list[str] | None = None
-    for target in machine.terminal:
-        if target in a.reachable:
-            path = nx.shortest_path(a.graph, machine.initial, target)
-            if best is None or len(path) < len(best):
-                best = path
-    assert best is not None
+    best = min(ends, key=len)
     return tuple(a.graph.edges[u, v]["valuation"] for u, v in itertools.pairwise(best))
 
 

@@ -47,21 +47,24 @@ def decide_word(
     machine: RewardMachine, word: tuple[frozenset[str], ...] | Lasso
 ) -> dict[str, object]:
     """Run ``word`` and decide its acceptance (thesis 8.2)."""
+    base: dict[str, object] = {
+        "word": format_valuation_word(word),
+        "kind": "lasso" if isinstance(word, Lasso) else "finite",
+    }
+    falls_off = {
+        **base,
+        "run": None,
+        "accepted": False,
+        "reason": "the run falls off the machine (no transition matches)",
+    }
     if isinstance(word, Lasso):
         run = machine.lasso_run(word)
         if run is None:
-            return {
-                "word": format_valuation_word(word),
-                "kind": "lasso",
-                "run": None,
-                "accepted": False,
-                "reason": "the run falls off the machine (no transition matches)",
-            }
+            return falls_off
         inf = sorted((str(u) for u in run.infinity_set()), key=machine.states.index)
         accepted = frozenset(inf) in machine.accepting
         return {
-            "word": format_valuation_word(word),
-            "kind": "lasso",
+            **base,
             "run": {"prefix": list(run.prefix), "cycle": list(run.cycle)},
             "inf_set": inf,
             "accepted": accepted,
@@ -69,17 +72,10 @@ def decide_word(
         }
     finite = machine.run(word)
     if finite is None:
-        return {
-            "word": format_valuation_word(word),
-            "kind": "finite",
-            "run": None,
-            "accepted": False,
-            "reason": "the run falls off the machine (no transition matches)",
-        }
+        return falls_off
     accepted = finite.final in machine.terminal
     return {
-        "word": format_valuation_word(word),
-        "kind": "finite",
+        **base,
         "run": list(finite.states),
         "passed_terminal": list(finite.passed),
         "return": sum(finite.rewards),
