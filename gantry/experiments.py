@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from gantry.cell import GantryCell, action_names
+from gantry.cell import CellState, GantryCell, action_names
 from gantry.config import CellConfig
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
@@ -49,6 +49,44 @@ def make_env(
         exact=GantryCounterfactuals(cell, labelling) if crm == "exact" else None,
         state_of=lambda obs, info: info["state"],
     )
+
+
+#: The states of the thesis's Fig. 9.10-9.12, whose Q-values training records: the
+#: initial state; at IN with a part waiting, one gripper holding an unprocessed part and
+#: both stations busy (loading again leads to an error a few steps later); the same with
+#: station A failed (loading is right: B will take the part).
+PROBE_STATES = {
+    "initial": CellState(0.0, "IN", False, 0, ("empty", "empty"), ("empty", "empty"), 0),
+    "loaded, both busy": CellState(
+        0.0, "IN", True, 1, ("empty", "unprocessed"), ("in_progress", "in_progress"), 0
+    ),
+    "loaded, A failed": CellState(
+        0.0, "IN", True, 1, ("empty", "unprocessed"), ("failed", "in_progress"), 0
+    ),
+}
+
+
+def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
+    """The network inputs of :data:`PROBE_STATES` for an environment of :func:`make_env`
+    (two grippers; none for other cells)."""
+    if isinstance(env, RewardMachineEnv):
+        cell = env.env
+        assert isinstance(cell, GantryEnv)
+        if cell.config.grippers != 2:
+            return {}
+        labelling = GantryLabelling(cell.config)
+        names = ("empty", "unprocessed", "processed")
+        return {
+            name: env.observation_of(
+                cell.encode(state),
+                labelling.machine_state(tuple(names.index(g) for g in state.grippers)),
+            )
+            for name, state in PROBE_STATES.items()
+        }
+    assert isinstance(env, GantryEnv)
+    if env.config.grippers != 2:
+        return {}
+    return {name: env.encode(state) for name, state in PROBE_STATES.items()}
 
 
 # ====================================================================== training
@@ -100,7 +138,7 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         (out / "settings.json").write_text(json.dumps(settings, indent=2))
     torch.set_num_threads(1)
     env = make_env(settings["approach"], settings["crm"])
-    trainer = Trainer(env, config, out)
+    trainer = Trainer(env, config, out, probes=probe_inputs(env))
     if args.resume:
         trainer.resume()
     deadline = time.monotonic() + args.minutes * 60 if args.minutes else None

@@ -14,7 +14,7 @@ import json
 import random
 import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -22,6 +22,7 @@ from typing import Any, Literal
 import gymnasium as gym
 import numpy as np
 import torch
+from numpy.typing import NDArray
 from torch import nn
 
 from rl.checkpoint import load, save_atomic
@@ -59,6 +60,9 @@ class DQNConfig:
     mask: Literal["multiply", "neg-inf"] = "neg-inf"
     seed: int = 0
     checkpoint_every: int = 25  # episodes
+    #: Record the Q-values of the probe states every this many episodes (the thesis's
+    #: Fig. 9.10-9.12 take every 25th episode).
+    probe_every: int = 25
 
     @staticmethod
     def preset(approach: Approach, variant: str = "thesis") -> DQNConfig:
@@ -103,7 +107,10 @@ class Trainer:
         config: DQNConfig,
         out: str | Path,
         throughput: Callable[[list[dict[str, Any]], float], float] | None = None,
+        probes: Mapping[str, NDArray[np.float32]] | None = None,
     ) -> None:
+        """``probes``: named network inputs whose Q-values the metrics record every
+        ``config.probe_every`` episodes."""
         self.env, self.config, self.out = env, config, Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.throughput = throughput or _default_throughput
@@ -114,10 +121,21 @@ class Trainer:
         assert isinstance(space, gym.spaces.Box)
         self.n_actions = int(env.action_space.n)  # type: ignore[attr-defined]
         self.input_size = int(space.shape[0])
+        self.probes = {name: np.asarray(x, np.float32) for name, x in (probes or {}).items()}
+        for name, x in self.probes.items():
+            if x.shape != (self.input_size,):
+                raise ValueError(
+                    f"probe {name!r}: shape {x.shape}, the network takes ({self.input_size},)"
+                )
+        # The memory statistics group inputs by their environment part.
+        self.env_columns = self.input_size
+        if isinstance(env, RewardMachineEnv):
+            self.env_columns -= len(env.machine_states)
         self.q = q_network(self.input_size, self.n_actions, config)
         self.target = copy.deepcopy(self.q)
         self.application = copy.deepcopy(self.q)
-        self.optimizer = torch.optim.Adam(self.q.parameters(), lr=config.learning_rate)
+        # fused: one kernel per step instead of one per tensor, a third off each step
+        self.optimizer = torch.optim.Adam(self.q.parameters(), lr=config.learning_rate, fused=True)
         self.memory = ReplayMemory(config.memory_size, self.input_size, self.n_actions)
         self.epsilon = config.epsilon_start
         self.episode = 0
@@ -125,6 +143,7 @@ class Trainer:
         self.review: list[float] = []  # throughputs since the last target update
         self.application_score = -float("inf")
         self.first_failure_episode: int | None = None
+        self.first_fill_recorded = False
         self.stop_requested = False
 
     # ------------------------------------------------------------------ acting
@@ -271,8 +290,32 @@ class Trainer:
         }
         if isinstance(self.env, RewardMachineEnv):
             record["machine_states_visited"] = sorted(set(self.env.trace))
+        if self.probes and self.episode % c.probe_every == 0:
+            record["probe_q"] = self.probe_values()
+        if self.memory.filled_count > 0 and not self.first_fill_recorded:
+            self.write_memory_statistics("first_fill")
+            self.first_fill_recorded = True
         self.episode += 1
         return record
+
+    def probe_values(self) -> dict[str, list[float]]:
+        """The Q-network's values of every action in each probe state."""
+        names = list(self.probes)
+        with torch.no_grad():
+            q = self.q(torch.as_tensor(np.stack([self.probes[n] for n in names]))).numpy()
+        return {n: [float(v) for v in q[i]] for i, n in enumerate(names)}
+
+    def write_memory_statistics(self, moment: str) -> None:
+        """Add the memory's statistics now, under ``moment``, to memory_stats.json."""
+        path = self.out / "memory_stats.json"
+        stats = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+        stats[moment] = {
+            "episode": self.episode,
+            **self.memory.statistics(self.env_columns),
+        }
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(stats, indent=1), encoding="utf-8")
+        tmp.replace(path)
 
     def train(
         self,
@@ -306,6 +349,8 @@ class Trainer:
                         self.save()
             if self.stop_requested:
                 self.save()
+            if self.memory.size:
+                self.write_memory_statistics("end")
         finally:
             signal.signal(signal.SIGINT, previous)
 
@@ -324,6 +369,7 @@ class Trainer:
             "review": list(self.review),
             "application_score": self.application_score,
             "first_failure_episode": self.first_failure_episode,
+            "first_fill_recorded": self.first_fill_recorded,
             "random": self.rng.getstate(),
             "numpy": self.np_rng.bit_generator.state,
             "torch": torch.get_rng_state(),
@@ -348,6 +394,7 @@ class Trainer:
         self.actions_total, self.review = state["actions_total"], list(state["review"])
         self.application_score = state["application_score"]
         self.first_failure_episode = state["first_failure_episode"]
+        self.first_fill_recorded = state.get("first_fill_recorded", self.memory.filled_count > 0)
         self.rng.setstate(state["random"])
         self.np_rng.bit_generator.state = state["numpy"]
         torch.set_rng_state(state["torch"])

@@ -99,3 +99,32 @@ class ReplayMemory:
 
     def distinct_inputs(self) -> int:
         return len({row.tobytes() for row in self.inputs[: self.size]})
+
+    def statistics(self, env_columns: int | None = None, top: int = 5) -> dict[str, Any]:
+        """What the memory holds (thesis Tables 9.5-9.14): distinct inputs, distinct
+        environment states (the first ``env_columns`` entries of an input; the rest is
+        the machine state), and the ``top`` most frequent environment states, each with
+        its count over all machine states and the count of its most frequent input."""
+        inputs = self.inputs[: self.size]
+        columns = inputs.shape[1] if env_columns is None else env_columns
+        rows, counts = np.unique(inputs, axis=0, return_counts=True)
+        env_rows, env_index = np.unique(rows[:, :columns], axis=0, return_inverse=True)
+        env_index = env_index.reshape(-1)
+        env_counts = np.bincount(env_index, weights=counts, minlength=len(env_rows))
+        best_single = np.zeros(len(env_rows), np.int64)
+        np.maximum.at(best_single, env_index, counts)
+        order = np.lexsort((np.arange(len(env_rows)), -env_counts))[:top]
+        return {
+            "size": int(self.size),
+            "added": int(self.added),
+            "distinct_inputs": len(rows),
+            "distinct_env_states": len(env_rows),
+            "top": [
+                {
+                    "env_state": [float(v) for v in env_rows[i]],
+                    "count_all_machine_states": int(env_counts[i]),
+                    "count_single_input": int(best_single[i]),
+                }
+                for i in order
+            ],
+        }
