@@ -20,6 +20,8 @@ def summary(run: Path) -> dict[str, object]:
     last_app = app[-1] if app else None
     first_delivery = next((r["episode"] for r in rows if r["throughput"] > 0), None)
     failure = next((r for r in rows if r["first_failure_episode"] is not None), None)
+    memory_path = run / "memory_stats.json"
+    memory = json.loads(memory_path.read_text()) if memory_path.exists() else {}
     return {
         "run": run.name,
         "approach": settings["approach"],
@@ -38,6 +40,10 @@ def summary(run: Path) -> dict[str, object]:
         "long_run": evaluation["long_run"]["throughput"],
         "meets_muller": evaluation["long_run"].get("meets_muller"),
         "cycle": evaluation["cycle"],
+        "first_fill_episode": memory.get("first_fill", {}).get("episode"),
+        "distinct_first_fill": memory.get("first_fill", {}).get("distinct_env_states"),
+        "distinct_end": memory.get("end", {}).get("distinct_env_states"),
+        "distinct_inputs_end": memory.get("end", {}).get("distinct_inputs"),
     }
 
 
@@ -45,9 +51,10 @@ def main() -> None:
     runs = [summary(Path(d)) for d in sys.argv[1:]]
     print(
         "| run | episodes | wall min | validation /h (sd) | 10 h run /h | app. model episode | "
-        "actions | experiences | first delivery | first failure (ε) | trace meets 𝓕 |"
+        "actions | experiences | first delivery | first failure (ε) | trace meets 𝓕 | "
+        "memory full at | distinct env. states (first fill / end) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in runs:
         eps = (
             f"{r['first_failure']} ({r['first_failure_epsilon']:.2f})"
@@ -65,7 +72,9 @@ def main() -> None:
             f"{r['app_experiences']:,}" if r["app_experiences"] is not None else "—",
             str(r["first_delivery"]),
             eps,
-            str(r["meets_muller"]),
+            "—" if r["meets_muller"] is None else str(r["meets_muller"]),
+            "—" if r["first_fill_episode"] is None else str(r["first_fill_episode"]),
+            f"{r['distinct_first_fill'] or '—'} / {r['distinct_end'] or '—'}",
         ]
         print("| " + " | ".join(cells) + " |")
     by_approach: dict[str, list[float]] = {}

@@ -2,7 +2,9 @@
 
 Throughput against episodes, filled replay memories and observed actions (Fig.
 9.20-9.22; exponential smoothing with alpha 0.005 as in the thesis's appendix, and a
-250-episode triangular window), epsilon, and the episode duration (Fig. 9.15).
+250-episode triangular window), epsilon, the episode duration (Fig. 9.15), the Q-values
+of the probe states over training (Fig. 9.10-9.12) and the replay memory's statistics at
+its first fill and at the end (Tables 9.5-9.14, as Markdown).
 """
 
 from __future__ import annotations
@@ -16,6 +18,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from gantry.cell import action_names
+from gantry.config import CellConfig
+from gantry.env import observation_labels
 
 
 def exponential_smoothing(values: Sequence[float], alpha: float = 0.005) -> NDArray[np.float64]:
@@ -85,7 +91,84 @@ def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
         fig.savefig(out / name, dpi=120)
         plt.close(fig)
         written.append(out / name)
+    written += plot_q_values(runs, out)
     return written
+
+
+def _slug(text: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in text).strip("_")
+
+
+def plot_q_values(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
+    """One figure per run and probe state: the Q-value of every action over training."""
+    import matplotlib.pyplot as plt
+
+    written = []
+    for run, rows in runs.items():
+        probed = [r for r in rows if r.get("probe_q")]
+        if not probed:
+            continue
+        for probe in probed[0]["probe_q"]:
+            values = np.array([r["probe_q"][probe] for r in probed])
+            names = action_names((values.shape[1] - 5) // 2)
+            fig, ax = plt.subplots(figsize=(8, 4.5))
+            for a in range(values.shape[1]):
+                ax.plot([r["episode"] for r in probed], values[:, a], label=names[a])
+            ax.set_xlabel("episode")
+            ax.set_ylabel("Q-value")
+            ax.set_title(f"{run}: {probe}")
+            ax.legend(fontsize=7, ncol=3)
+            fig.tight_layout()
+            path = out / f"q_values_{_slug(run)}_{_slug(probe)}.png"
+            fig.savefig(path, dpi=120)
+            plt.close(fig)
+            written.append(path)
+    return written
+
+
+def describe_state(env_state: Sequence[float], labels: Sequence[str]) -> dict[str, str]:
+    """An observation's one-hot groups as readable fields (location, grippers, stations)."""
+    fields: dict[str, str] = {}
+    for value, label in zip(env_state, labels, strict=True):
+        key, _, option = label.partition("=")
+        if option:
+            if value >= 0.5:
+                fields[key] = option.replace("_", " ")
+        else:
+            fields[key] = "yes" if value >= 0.5 else "no"
+    return fields
+
+
+def memory_tables(run_dir: Path) -> str | None:
+    """Markdown tables of a run's memory_stats.json (None: the run has none)."""
+    path = run_dir / "memory_stats.json"
+    if not path.exists():
+        return None
+    stats = json.loads(path.read_text())
+    settings = json.loads((run_dir / "settings.json").read_text())
+    labels = observation_labels(CellConfig(), include_grippers=settings["approach"] == "basic")
+    lines = [f"# Replay memory of {run_dir.name}", ""]
+    for moment, title in (("first_fill", "first full memory"), ("end", "end of training")):
+        if moment not in stats:
+            continue
+        m = stats[moment]
+        lines += [
+            f"## {title} (episode {m['episode']})",
+            "",
+            f"{m['size']:,} experiences, {m['distinct_inputs']:,} distinct inputs, "
+            f"{m['distinct_env_states']:,} distinct environment states.",
+            "",
+        ]
+        rows = [describe_state(t["env_state"], labels) for t in m["top"]]
+        keys = list(rows[0]) if rows else []
+        lines.append("| " + " | ".join([*keys, "this input", "all machine states"]) + " |")
+        lines.append("|" + "---|" * (len(keys) + 2))
+        for fields, t in zip(rows, m["top"], strict=True):
+            cells = [fields.get(k, "") for k in keys]
+            cells += [f"{t['count_single_input']:,}", f"{t['count_all_machine_states']:,}"]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -98,8 +181,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FileNotFoundError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    for path in plot(runs, Path(args.out)):
+    out = Path(args.out)
+    for path in plot(runs, out):
         print(f"wrote {path}")
+    for d in args.dirs:
+        tables = memory_tables(Path(d))
+        if tables is not None:
+            path = out / f"memory_{_slug(Path(d).name)}.md"
+            path.write_text(tables, encoding="utf-8")
+            print(f"wrote {path}")
     return 0
 
 

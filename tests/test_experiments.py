@@ -24,7 +24,11 @@ def test_train_eval_compare(
         "both fail",
     }
     assert compare_main([str(out), "--out", str(tmp_path / "plots")]) == 0
-    assert (tmp_path / "plots" / "throughput_vs_episodes.png").stat().st_size > 1000
+    plots = tmp_path / "plots"
+    assert (plots / "throughput_vs_episodes.png").stat().st_size > 1000
+    assert (plots / f"q_values_{approach}_initial.png").stat().st_size > 1000
+    tables = (plots / f"memory_{approach}.md").read_text()
+    assert "## end of training (episode 2)" in tables and "| location | part_available |" in tables
 
 
 def test_resume_and_refusing_to_overwrite(

@@ -12,7 +12,14 @@ from gantry import CellConfig
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.labelling import GantryLabelling
 from rewardmachines import builtin, parse
-from rl import DQNConfig, QLearningConfig, RewardMachineEnv, Trainer, train_q_learning
+from rl import (
+    DQNConfig,
+    QLearningConfig,
+    ReplayMemory,
+    RewardMachineEnv,
+    Trainer,
+    train_q_learning,
+)
 
 
 def gantry_env(
@@ -246,3 +253,42 @@ def test_a_requested_stop_saves_a_checkpoint_that_resumes(tmp_path: Path) -> Non
     resumed.resume()
     resumed.train()
     assert read_metrics(tmp_path / "whole") == read_metrics(tmp_path / "stopped")
+
+
+def test_memory_statistics_group_inputs_by_their_environment_part() -> None:
+    memory = ReplayMemory(10, 3, 2)
+    rows = [[1, 0, 0], [1, 0, 1], [1, 0, 1], [0, 1, 0], [0, 1, 1], [1, 0, 0], [1, 0, 0]]
+    for row in rows:
+        x = np.array(row, np.float32)
+        memory.add(x, 0, 0.0, x, False, 1.0)
+    stats = memory.statistics(env_columns=2, top=5)
+    assert stats["distinct_inputs"] == 4 and stats["distinct_env_states"] == 2
+    first, second = stats["top"]
+    assert first == {
+        "env_state": [1.0, 0.0],
+        "count_all_machine_states": 5,
+        "count_single_input": 3,
+    }
+    assert second["env_state"] == [0.0, 1.0] and second["count_all_machine_states"] == 2
+
+
+def test_training_records_probe_q_values_and_memory_statistics(tmp_path: Path) -> None:
+    torch.set_num_threads(1)
+    env = gantry_env()
+    probe = env.observation_space.sample() * 0
+    trainer = Trainer(env, small_config(probe_every=2), tmp_path, probes={"zero": probe})
+    trainer.train()
+    rows = read_metrics(tmp_path)
+    assert [r["episode"] for r in rows if "probe_q" in r] == [0, 2]
+    assert len(rows[2]["probe_q"]["zero"]) == env.action_space.n
+    assert rows[0]["probe_q"] != rows[2]["probe_q"]  # the network learned in between
+    stats = json.loads((tmp_path / "memory_stats.json").read_text())
+    assert stats["first_fill"]["size"] == 3000 and stats["end"]["episode"] == 4
+    end = stats["end"]
+    assert 0 < end["distinct_env_states"] <= end["distinct_inputs"] <= 3000
+    assert len(end["top"][0]["env_state"]) == env.observation_space.shape[0] - 9
+
+
+def test_a_probe_of_the_wrong_shape_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="probe 'bad'"):
+        Trainer(gantry_env(), small_config(), tmp_path, probes={"bad": np.zeros(3, np.float32)})
