@@ -1,12 +1,14 @@
 """Summarise gantry-train/gantry-eval runs as the Markdown table of docs/results.md.
 
 Run: ``python benchmarks/results_table.py RUN_DIR ...`` (each with settings.json,
-metrics.jsonl and evaluation.json).
+metrics.jsonl and evaluation.json). The wall clock is read from ``RUN_DIR.train.log``
+when it ends with GNU time's ``%e s wall`` line, else summed over the episodes.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import statistics
 import sys
 from pathlib import Path
@@ -22,11 +24,17 @@ def summary(run: Path) -> dict[str, object]:
     failure = next((r for r in rows if r["first_failure_episode"] is not None), None)
     memory_path = run / "memory_stats.json"
     memory = json.loads(memory_path.read_text()) if memory_path.exists() else {}
+    wall_minutes = sum(r["wall_seconds"] for r in rows) / 60
+    log = run.with_name(run.name + ".train.log")
+    if log.exists():
+        timed = re.findall(r"^([0-9.]+) s wall", log.read_text(), flags=re.MULTILINE)
+        if timed:
+            wall_minutes = float(timed[-1]) / 60
     return {
         "run": run.name,
         "approach": settings["approach"],
         "episodes": len(rows),
-        "wall_minutes": sum(r["wall_seconds"] for r in rows) / 60,
+        "wall_minutes": wall_minutes,
         "app_episode": last_app["episode"] if last_app else None,
         "app_actions": last_app["actions_total"] if last_app else None,
         "app_experiences": last_app["experiences_total"] if last_app else None,
