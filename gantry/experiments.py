@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import json
 import statistics
 import sys
@@ -241,10 +242,34 @@ def evaluate(
 
 
 def _cycle_lengths(env: gym.Env[Any, int], actions: list[int], trace: list[str]) -> dict[str, Any]:
+    """The period of the steady tail's actions and of its machine states, and (the
+    thesis's "twelve actions in the reward machine") how many actions pass between
+    re-entries into one machine state within a period."""
     tail = actions[len(actions) // 2 :]
     env_cycle = _period(tail)
-    machine_cycle = _period(trace[len(trace) // 2 :]) if trace else None
-    return {"environment_actions": env_cycle, "machine_actions": machine_cycle}
+    machine_tail = trace[len(trace) // 2 :]
+    machine_cycle = _period(machine_tail) if trace else None
+    cycle: dict[str, Any] = {"environment_actions": env_cycle, "machine_actions": machine_cycle}
+    if machine_cycle is not None:
+        assert isinstance(env, RewardMachineEnv)
+        cycle.update(_returns(machine_tail, machine_cycle, env.machine.initial))
+    return cycle
+
+
+def _returns(trace: Sequence[str], period: int, preferred: str) -> dict[str, Any]:
+    """Actions between successive entries into ``preferred`` (else the period's first
+    state) over one period; a self-loop is not an entry."""
+    window = list(trace[: 2 * period + 1])
+    state = preferred if preferred in window[:period] else window[0]
+    entries = [i for i in range(1, len(window)) if window[i] == state != window[i - 1]]
+    gaps = [b - a for a, b in itertools.pairwise(entries)]
+    total, returns = 0, []
+    for gap in gaps:  # one period's worth of returns
+        if total >= period:
+            break
+        returns.append(gap)
+        total += gap
+    return {"return_state": state, "returns": returns}
 
 
 def _period(sequence: Sequence[object]) -> int | None:
@@ -316,6 +341,8 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     c = results["cycle"]
     env_len, machine_len = c["environment_actions"], c["machine_actions"]
     print(f"  cycle: {env_len} environment actions, {machine_len} machine actions")
+    if c.get("returns"):
+        print(f"  re-entries into {c['return_state']} after {c['returns']} actions")
     for name, text in results["scenarios"].items():
         print(f"  {name}: {text}")
     return 0

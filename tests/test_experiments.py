@@ -59,3 +59,12 @@ def test_original_approach_is_evaluated_on_the_continuing_cell(tmp_path: Path) -
     out = tmp_path / "original"
     assert train_main(["--approach", "original", "--episodes", "2", "--out", str(out)]) == 0
     assert eval_main([str(out), "--episodes", "2", "--hours", "0.2"]) == 0
+
+
+def test_returns_count_actions_between_entries_into_a_machine_state() -> None:
+    from gantry.experiments import _returns
+
+    # period 6: e a b e e c; "e" is entered at 3 (from b) and 6 (from c), not at the self-loop
+    trace = ["e", "a", "b", "e", "e", "c"] * 4
+    assert _returns(trace, 6, "e") == {"return_state": "e", "returns": [3, 3]}
+    assert _returns(["x", "y"] * 10, 2, "e") == {"return_state": "x", "returns": [2]}
