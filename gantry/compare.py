@@ -146,7 +146,9 @@ def memory_tables(run_dir: Path) -> str | None:
         return None
     stats = json.loads(path.read_text())
     settings = json.loads((run_dir / "settings.json").read_text())
-    labels = observation_labels(CellConfig(), include_grippers=settings["approach"] == "basic")
+    machine = settings["approach"] != "basic"  # inputs carry a machine state
+    labels = observation_labels(CellConfig(), include_grippers=not machine)
+    counts = ["this input", "all machine states"] if machine else ["count"]
     lines = [f"# Replay memory of {run_dir.name}", ""]
     for moment, title in (("first_fill", "first full memory"), ("end", "end of training")):
         if moment not in stats:
@@ -161,11 +163,12 @@ def memory_tables(run_dir: Path) -> str | None:
         ]
         rows = [describe_state(t["env_state"], labels) for t in m["top"]]
         keys = list(rows[0]) if rows else []
-        lines.append("| " + " | ".join([*keys, "this input", "all machine states"]) + " |")
-        lines.append("|" + "---|" * (len(keys) + 2))
+        lines.append("| " + " | ".join([*keys, *counts]) + " |")
+        lines.append("|" + "---|" * (len(keys) + len(counts)))
         for fields, t in zip(rows, m["top"], strict=True):
-            cells = [fields.get(k, "") for k in keys]
-            cells += [f"{t['count_single_input']:,}", f"{t['count_all_machine_states']:,}"]
+            cells = [fields.get(k, "") for k in keys] + [f"{t['count_single_input']:,}"]
+            if machine:
+                cells.append(f"{t['count_all_machine_states']:,}")
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
