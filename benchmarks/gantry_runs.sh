@@ -12,6 +12,7 @@ cat > jobs.txt <<'JOBS'
 adjusted-full|--approach adjusted --episodes 8700 --seed 0
 basic-full|--approach basic --episodes 16000 --seed 0
 original-full|--approach original --minutes 30 --seed 0
+adjusted-30min-1|--approach adjusted --minutes 30 --seed 1
 adjusted-0|--approach adjusted --minutes 5 --seed 0
 basic-0|--approach basic --minutes 5 --seed 0
 original-0|--approach original --minutes 5 --seed 0
