@@ -60,6 +60,10 @@ class DQNConfig:
     mask: Literal["multiply", "neg-inf"] = "neg-inf"
     seed: int = 0
     checkpoint_every: int = 25  # episodes
+    #: ...but not sooner than this after the last checkpoint: the original approach's
+    #: first 27,000 episodes last a few milliseconds each, and a checkpoint holds the
+    #: whole replay memory (about 100 MB).
+    checkpoint_min_seconds: float = 60.0
     #: Record the Q-values of the probe states every this many episodes (the thesis's
     #: Fig. 9.10-9.12 take every 25th episode).
     probe_every: int = 25
@@ -338,6 +342,7 @@ class Trainer:
 
         signal.signal(signal.SIGINT, request_stop)
         try:
+            last_save = time.monotonic()
             with (self.out / "metrics.jsonl").open("a", encoding="utf-8") as log:
                 while self.episode < goal and not self.stop_requested:
                     record = self.run_episode()
@@ -345,8 +350,13 @@ class Trainer:
                     log.flush()
                     if on_episode is not None:
                         on_episode(record)
-                    if self.episode % self.config.checkpoint_every == 0 or self.episode == goal:
+                    due = (
+                        self.episode % self.config.checkpoint_every == 0
+                        and time.monotonic() - last_save >= self.config.checkpoint_min_seconds
+                    )
+                    if due or self.episode == goal:
                         self.save()
+                        last_save = time.monotonic()
             if self.stop_requested:
                 self.save()
             if self.memory.size:

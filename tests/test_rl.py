@@ -292,3 +292,15 @@ def test_training_records_probe_q_values_and_memory_statistics(tmp_path: Path) -
 def test_a_probe_of_the_wrong_shape_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="probe 'bad'"):
         Trainer(gantry_env(), small_config(), tmp_path, probes={"bad": np.zeros(3, np.float32)})
+
+
+@pytest.mark.parametrize(("min_seconds", "expected"), [(0.0, True), (3600.0, False)])
+def test_periodic_checkpoints_are_spaced_in_time(
+    tmp_path: Path, min_seconds: float, expected: bool
+) -> None:
+    config = small_config(episodes=3, checkpoint_every=1, checkpoint_min_seconds=min_seconds)
+    trainer = Trainer(gantry_env(), config, tmp_path)
+    seen: list[bool] = []
+    trainer.train(on_episode=lambda record: seen.append((tmp_path / "checkpoint.pt").exists()))
+    assert seen[1] is expected  # after the second episode: saved only when due in time
+    assert (tmp_path / "checkpoint.pt").exists()  # the last episode always saves
