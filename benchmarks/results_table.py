@@ -49,9 +49,9 @@ def summary(run: Path) -> dict[str, object]:
         "meets_muller": evaluation["long_run"].get("meets_muller"),
         "cycle": evaluation["cycle"],
         "first_fill_episode": memory.get("first_fill", {}).get("episode"),
-        "distinct_first_fill": memory.get("first_fill", {}).get("distinct_env_states"),
-        "distinct_end": memory.get("end", {}).get("distinct_env_states"),
-        "distinct_inputs_end": memory.get("end", {}).get("distinct_inputs"),
+        # distinct inputs: environment state with machine state, as the thesis counts
+        "distinct_first_fill": memory.get("first_fill", {}).get("distinct_inputs"),
+        "distinct_end": memory.get("end", {}).get("distinct_inputs"),
     }
 
 
@@ -60,7 +60,7 @@ def main() -> None:
     print(
         "| run | episodes | wall min | validation /h (sd) | 10 h run /h | app. model episode | "
         "actions | experiences | first delivery | first failure (ε) | trace meets 𝓕 | "
-        "memory full at | distinct env. states (first fill / end) |"
+        "memory full at | distinct states in memory (first fill / end) |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in runs:
