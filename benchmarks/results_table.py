@@ -32,7 +32,9 @@ def summary(run: Path) -> dict[str, object]:
             wall_minutes = float(timed[-1]) / 60
     return {
         "run": run.name,
-        "approach": settings["approach"],
+        "approach": settings["approach"]
+        + (", exact CRM" if settings.get("crm") == "exact" else "")
+        + (", Double DQN" if settings["dqn"].get("double_dqn") else ""),
         "episodes": len(rows),
         "wall_minutes": wall_minutes,
         "app_episode": last_app["episode"] if last_app else None,
@@ -78,7 +80,7 @@ def main() -> None:
             str(r["app_episode"]),
             f"{r['app_actions']:,}" if r["app_actions"] is not None else "—",
             f"{r['app_experiences']:,}" if r["app_experiences"] is not None else "—",
-            str(r["first_delivery"]),
+            "—" if r["first_delivery"] is None else str(r["first_delivery"]),
             eps,
             "—" if r["meets_muller"] is None else str(r["meets_muller"]),
             "—" if r["first_fill_episode"] is None else str(r["first_fill_episode"]),
