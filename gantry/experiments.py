@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from gantry.cell import CellState, GantryCell, action_names
+from gantry.cell import GRIPPER_NAMES, CellState, GantryCell, action_names
 from gantry.config import CellConfig
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
@@ -70,24 +70,20 @@ PROBE_STATES = {
 def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
     """The network inputs of :data:`PROBE_STATES` for an environment of :func:`make_env`
     (two grippers; none for other cells)."""
-    if isinstance(env, RewardMachineEnv):
-        cell = env.env
-        assert isinstance(cell, GantryEnv)
-        if cell.config.grippers != 2:
-            return {}
-        labelling = GantryLabelling(cell.config)
-        names = ("empty", "unprocessed", "processed")
-        return {
-            name: env.observation_of(
-                cell.encode(state),
-                labelling.machine_state(tuple(names.index(g) for g in state.grippers)),
-            )
-            for name, state in PROBE_STATES.items()
-        }
-    assert isinstance(env, GantryEnv)
-    if env.config.grippers != 2:
+    cell = env.env if isinstance(env, RewardMachineEnv) else env
+    assert isinstance(cell, GantryEnv)
+    if cell.config.grippers != 2:
         return {}
-    return {name: env.encode(state) for name, state in PROBE_STATES.items()}
+    if not isinstance(env, RewardMachineEnv):
+        return {name: cell.encode(state) for name, state in PROBE_STATES.items()}
+    labelling = GantryLabelling(cell.config)
+    return {
+        name: env.observation_of(
+            cell.encode(state),
+            labelling.machine_state(tuple(GRIPPER_NAMES.index(g) for g in state.grippers)),
+        )
+        for name, state in PROBE_STATES.items()
+    }
 
 
 # ====================================================================== training

@@ -97,9 +97,6 @@ class ReplayMemory:
         self.position, self.size = state["position"], n
         self.filled_count, self.added = state["filled_count"], state["added"]
 
-    def distinct_inputs(self) -> int:
-        return len({row.tobytes() for row in self.inputs[: self.size]})
-
     def statistics(self, env_columns: int | None = None, top: int = 5) -> dict[str, Any]:
         """What the memory holds (thesis Tables 9.5-9.14): distinct inputs, distinct
         environment states (the first ``env_columns`` entries of an input; the rest is
