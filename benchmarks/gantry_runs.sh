@@ -1,7 +1,7 @@
 #!/bin/bash
 # The runs behind docs/results.md: two workers (one per core) take jobs from a queue,
 # train with gantry-train and evaluate with gantry-eval. Usage:
-#   benchmarks/gantry_runs.sh [RUNS_DIR]    (default runs/; takes about 2.5 hours)
+#   benchmarks/gantry_runs.sh [RUNS_DIR]    (default runs/; about 4.5 hours)
 # then: python benchmarks/results_table.py RUNS_DIR/*  and  gantry-compare RUNS_DIR/...
 set -euo pipefail
 runs=${1:-runs}
@@ -11,8 +11,15 @@ cd "$runs"
 cat > jobs.txt <<'JOBS'
 adjusted-full|--approach adjusted --episodes 8700 --seed 0
 basic-full|--approach basic --episodes 16000 --seed 0
-original-full|--approach original --minutes 30 --seed 0
+original-full|--approach original --episodes 41400 --seed 0
+origRM2-full|--approach original --preset origRM2 --episodes 35500 --seed 0
+basicModel2-full|--approach basic --preset basicModel2 --episodes 8000 --seed 0
+adjusted-30min-0|--approach adjusted --minutes 30 --seed 0
 adjusted-30min-1|--approach adjusted --minutes 30 --seed 1
+adjusted-30min-2|--approach adjusted --minutes 30 --seed 2
+original-30min-0|--approach original --minutes 30 --seed 0
+original-30min-1|--approach original --minutes 30 --seed 1
+original-30min-2|--approach original --minutes 30 --seed 2
 adjusted-0|--approach adjusted --minutes 5 --seed 0
 basic-0|--approach basic --minutes 5 --seed 0
 original-0|--approach original --minutes 5 --seed 0

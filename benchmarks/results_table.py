@@ -1,8 +1,9 @@
 """Summarise gantry-train/gantry-eval runs as the Markdown table of docs/results.md.
 
 Run: ``python benchmarks/results_table.py RUN_DIR ...`` (each with settings.json,
-metrics.jsonl and evaluation.json). The wall clock is read from ``RUN_DIR.train.log``
-when it ends with GNU time's ``%e s wall`` line, else summed over the episodes.
+metrics.jsonl and evaluation.json). The wall clock is read from GNU time's ``%e s wall``
+line at the end of ``RUN_DIR.train.log``, plus ``RUN_DIR.resume*.train.log`` for a run
+continued with ``--resume``; without such lines it is summed over the episodes.
 """
 
 from __future__ import annotations
@@ -25,19 +26,28 @@ def summary(run: Path) -> dict[str, object]:
     memory_path = run / "memory_stats.json"
     memory = json.loads(memory_path.read_text()) if memory_path.exists() else {}
     wall_minutes = sum(r["wall_seconds"] for r in rows) / 60
-    log = run.with_name(run.name + ".train.log")
-    if log.exists():
-        timed = re.findall(r"^([0-9.]+) s wall", log.read_text(), flags=re.MULTILINE)
-        if timed:
-            wall_minutes = float(timed[-1]) / 60
+    logs = [run.with_name(run.name + ".train.log")]
+    logs += sorted(run.parent.glob(run.name + ".resume*.train.log"))
+    timed = [
+        re.findall(r"^([0-9.]+) s wall", log.read_text(), flags=re.MULTILINE)
+        for log in logs
+        if log.exists()
+    ]
+    if timed and all(timed):
+        wall_minutes = sum(float(lines[-1]) for lines in timed) / 60
     return {
         "run": run.name,
         "approach": settings["approach"]
+        + (f" ({settings['preset']})" if settings.get("preset", "thesis") != "thesis" else "")
         + (", exact CRM" if settings.get("crm") == "exact" else "")
         + (", Double DQN" if settings["dqn"].get("double_dqn") else ""),
         "episodes": len(rows),
         "wall_minutes": wall_minutes,
         "app_episode": last_app["episode"] if last_app else None,
+        # episodes' own time: checkpoint writes between episodes are not counted
+        "app_minutes": sum(r["wall_seconds"] for r in rows[: last_app["episode"] + 1]) / 60
+        if last_app
+        else None,
         "app_actions": last_app["actions_total"] if last_app else None,
         "app_experiences": last_app["experiences_total"] if last_app else None,
         "first_delivery": first_delivery,
@@ -61,10 +71,11 @@ def main() -> None:
     runs = [summary(Path(d)) for d in sys.argv[1:]]
     print(
         "| run | episodes | wall min | validation /h (sd) | 10 h run /h | app. model episode | "
+        "app. model after min | "
         "actions | experiences | first delivery | first failure (ε) | trace meets 𝓕 | "
         "memory full at | distinct states in memory (first fill / end) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in runs:
         eps = (
             f"{r['first_failure']} ({r['first_failure_epsilon']:.2f})"
@@ -78,6 +89,7 @@ def main() -> None:
             f"{r['validation']:.2f} ({r['validation_sd']:.1f})",
             f"{r['long_run']:.2f}",
             str(r["app_episode"]),
+            "—" if r["app_minutes"] is None else f"{r['app_minutes']:.1f}",
             f"{r['app_actions']:,}" if r["app_actions"] is not None else "—",
             f"{r['app_experiences']:,}" if r["app_experiences"] is not None else "—",
             "—" if r["first_delivery"] is None else str(r["first_delivery"]),
