@@ -28,12 +28,14 @@ def summary(run: Path) -> dict[str, object]:
     wall_minutes = sum(r["wall_seconds"] for r in rows) / 60
     logs = [run.with_name(run.name + ".train.log")]
     logs += sorted(run.parent.glob(run.name + ".resume*.train.log"))
+    # every part of the run must be timed, or the sum would leave one out
     timed = [
         re.findall(r"^([0-9.]+) s wall", log.read_text(), flags=re.MULTILINE)
-        for log in logs
         if log.exists()
+        else []
+        for log in logs
     ]
-    if timed and all(timed):
+    if all(timed):
         wall_minutes = sum(float(lines[-1]) for lines in timed) / 60
     return {
         "run": run.name,
