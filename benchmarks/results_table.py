@@ -41,6 +41,7 @@ def summary(run: Path) -> dict[str, object]:
         "run": run.name,
         "approach": settings["approach"]
         + (f" ({settings['preset']})" if settings.get("preset", "thesis") != "thesis" else "")
+        + (", tabular" if settings.get("learner") == "tabular" else "")
         + (", exact CRM" if settings.get("crm") == "exact" else "")
         + (", Double DQN" if settings["dqn"].get("double_dqn") else ""),
         "episodes": len(rows),
@@ -57,10 +58,13 @@ def summary(run: Path) -> dict[str, object]:
         "first_failure_epsilon": rows[failure["first_failure_episode"]]["epsilon"]
         if failure
         else None,
-        "validation": evaluation["episodes"]["throughput_mean"],
-        "validation_sd": evaluation["episodes"]["throughput_sd"],
-        "long_run": evaluation["long_run"]["throughput"],
-        "meets_muller": evaluation["long_run"].get("meets_muller"),
+        "validation": evaluation["episodes"]["agent"]["throughput_mean"],
+        "validation_sd": evaluation["episodes"]["agent"]["throughput_sd"],
+        "vs_greedy": evaluation["paired"]["greedy"],
+        "vs_optimal": evaluation["paired"]["optimal-cycle"],
+        "long_run": evaluation["long_run"]["failures"]["agent"]["throughput"],
+        "long_run_no_failures": evaluation["long_run"]["no failures"]["agent"]["throughput"],
+        "meets_muller": evaluation["long_run"]["failures"].get("meets_muller"),
         "cycle": evaluation["cycle"],
         "first_fill_episode": memory.get("first_fill", {}).get("episode"),
         # distinct inputs: environment state with machine state, as the thesis counts
@@ -69,15 +73,21 @@ def summary(run: Path) -> dict[str, object]:
     }
 
 
+def _paired(p: object) -> str:
+    assert isinstance(p, dict)
+    return f"{p['mean_difference']:+.2f} ({p['standard_error']:.2f})"
+
+
 def main() -> None:
     runs = [summary(Path(d)) for d in sys.argv[1:]]
     print(
-        "| run | episodes | wall min | validation /h (sd) | 10 h run /h | app. model episode | "
+        "| run | episodes | wall min | validation /h (sd) | − greedy (se) | − optimal cycle (se) "
+        "| 10 h run /h | 10 h, no failures /h | app. model episode | "
         "app. model after min | "
         "actions | experiences | first delivery | first failure (ε) | trace meets 𝓕 | "
         "memory full at | distinct states in memory (first fill / end) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|" + "---|" * 17)
     for r in runs:
         eps = (
             f"{r['first_failure']} ({r['first_failure_epsilon']:.2f})"
@@ -89,7 +99,10 @@ def main() -> None:
             str(r["episodes"]),
             f"{r['wall_minutes']:.1f}",
             f"{r['validation']:.2f} ({r['validation_sd']:.1f})",
+            _paired(r["vs_greedy"]),
+            _paired(r["vs_optimal"]),
             f"{r['long_run']:.2f}",
+            f"{r['long_run_no_failures']:.2f}",
             str(r["app_episode"]),
             "—" if r["app_minutes"] is None else f"{r['app_minutes']:.1f}",
             f"{r['app_actions']:,}" if r["app_actions"] is not None else "—",

@@ -1,6 +1,7 @@
 """The main job in small, on built-in defaults: the automata core; the thesis's reward
-machines checked, decided and drawn; the adjusted approach trained on the gantry cell for
-a few minutes (``DEMO_MINUTES``, default 3) and evaluated beside the greedy baseline.
+machines checked, decided and drawn; the adjusted approach trained from scratch on the
+gantry cell for a few minutes (``DEMO_MINUTES``, default 3, preset ``fast``) and
+compared, paired on the same episodes, with the greedy rule and the optimal cycle.
 Outputs go to ``out/``.
 
 Run with ``make demo``.
@@ -8,6 +9,7 @@ Run with ``make demo``.
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 from pathlib import Path
@@ -100,23 +102,34 @@ def reward_machines(out: Path) -> None:
         print(f"drew {path}")
 
 
-def gantry_training(out: Path) -> None:
-    from gantry.bound import throughput_bound
-    from gantry.experiments import eval_main, train_main
-    from gantry.sim import main as sim_main
+def demo_minutes() -> str:
+    """``DEMO_MINUTES`` (default 3), which must be a positive number."""
+    text = os.environ.get("DEMO_MINUTES", "3")
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value < math.inf:
+        raise SystemExit(f"error: DEMO_MINUTES must be a positive number of minutes, not {text!r}")
+    return text
 
-    minutes = os.environ.get("DEMO_MINUTES", "3")
+
+def gantry_training(out: Path) -> None:
+    from gantry.experiments import eval_main, train_main
+
+    minutes = demo_minutes()
     run = out / "demo-adjusted"
     if run.exists():
+        print(f"replacing {run} from the last demo (each demo trains from scratch)")
         shutil.rmtree(run)
-    print(f"== training the adjusted approach for {minutes} minute(s) ==")
-    train_main(["--approach", "adjusted", "--minutes", minutes, "--seed", "0", "--out", str(run)])
-    print("== evaluating the application model ==")
-    eval_main([str(run), "--episodes", "20", "--hours", "2"])
-    print("== the greedy baseline, same episodes ==")
-    sim_main(["--policy", "greedy", "--episodes", "20", "--seed", "10000"])
-    bound = throughput_bound()
-    print(f"best possible without failures: {bound.parts_per_hour:.2f} parts/h")
+    print(f"== training the adjusted approach from scratch, preset fast, {minutes} minute(s) ==")
+    argv = ["--approach", "adjusted", "--preset", "fast", "--minutes", minutes, "--seed", "0"]
+    code = train_main([*argv, "--out", str(run)])
+    if code:
+        raise SystemExit(code)
+    print("== the application model beside greedy, the optimal cycle and the thesis's cycle ==")
+    print("   (the same 100 validation episodes and long runs for every policy)")
+    eval_main([str(run)])
 
 
 def main() -> None:

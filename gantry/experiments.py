@@ -8,34 +8,44 @@ import argparse
 import dataclasses
 import itertools
 import json
-import statistics
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import torch
+from numpy.typing import NDArray
 
 from gantry.cell import GRIPPER_NAMES, CellState, GantryCell, action_names
 from gantry.config import CellConfig
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
+from gantry.evaluation import Baseline, EpisodeResult, EvalPolicy, compare, play, summary
 from gantry.labelling import GantryLabelling
 from rewardmachines import builtin
-from rl import DQNConfig, RewardMachineEnv, Trainer
-from rl.dqn import q_network
+from rl import DQNConfig, RewardMachineEnv
+from rl.dqn import PRESETS, TrainingDiverged, load_model
+from rl.seeds import episode_seed, episode_seeds
 
 APPROACHES = ("adjusted", "original", "basic")
+#: What ``--learner tabular`` changes in the approach's preset: epsilon falls per action
+#: (no replay memory to fill first) and the greedy policy is selected on review episodes.
+TABULAR: dict[str, Any] = {
+    "alpha": 0.1,
+    "epsilon_decay_actions": 100_000,
+    "select": "evaluate",
+    "select_every": 10,
+}
 
 
 def make_env(
-    approach: str, crm: str = "thesis", config: CellConfig | None = None
+    approach: str, crm: str | None = "thesis", config: CellConfig | None = None
 ) -> gym.Env[Any, int]:
     """The environment an approach learns on: the cell with the two-gripper machine
-    (grippers carried by the machine) or, for ``basic``, the plain cell (grippers seen)."""
+    (grippers carried by the machine) or, for ``basic``, the plain cell (grippers seen).
+    ``crm=None``: no counterfactual experiences (for acting only)."""
     config = config or CellConfig()
     if approach == "basic":
         return GantryEnv(config, include_grippers=True)
@@ -95,7 +105,10 @@ def train_main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--approach", choices=APPROACHES, default="adjusted")
     parser.add_argument(
-        "--preset", default="thesis", help="thesis, origRM1, origRM2 or basicModel2"
+        "--preset",
+        default="thesis",
+        help="adjusted: thesis or fast; original: thesis, origRM1 or origRM2; "
+        "basic: thesis or basicModel2",
     )
     parser.add_argument("--crm", choices=["thesis", "exact"], default="thesis")
     budget = parser.add_mutually_exclusive_group()
@@ -103,19 +116,50 @@ def train_main(argv: Sequence[str] | None = None) -> int:
     budget.add_argument("--minutes", type=float, help="stop after this much wall-clock time")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--double-dqn", action="store_true")
+    parser.add_argument(
+        "--select",
+        choices=["review", "evaluate"],
+        help="model selection: the thesis's review of training episodes, or the greedy "
+        "policy on fixed review episodes (default: the preset's)",
+    )
+    parser.add_argument(
+        "--learner",
+        choices=["dqn", "tabular"],
+        default="dqn",
+        help="tabular: SMDP Q-learning on the cell's finite observations (adjusted only)",
+    )
     parser.add_argument("--out", required=True)
     parser.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
     args = parser.parse_args(argv)
+    if args.preset not in PRESETS[args.approach]:
+        parser.error(
+            f"--preset {args.preset!r} is not one of the {args.approach} approach's: "
+            f"{', '.join(PRESETS[args.approach])}"
+        )
+    if args.episodes is not None and args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, not {args.episodes}")
+    if args.minutes is not None and not (0 < args.minutes < float("inf")):
+        parser.error(f"--minutes must be a positive number, not {args.minutes}")
+    if args.seed < 0:
+        parser.error(f"--seed must be non-negative, not {args.seed}")
     out = Path(args.out)
+    preset = DQNConfig.preset(args.approach, args.preset)
+    if args.learner == "tabular":
+        if args.double_dqn:
+            parser.error("--double-dqn is for --learner dqn")
+        preset = dataclasses.replace(preset, **TABULAR)
     config = dataclasses.replace(
-        DQNConfig.preset(args.approach, args.preset), seed=args.seed, double_dqn=args.double_dqn
+        preset, seed=args.seed, double_dqn=args.double_dqn or preset.double_dqn
     )
+    if args.select is not None:
+        config = dataclasses.replace(config, select=args.select)
     episodes = args.episodes if args.episodes is not None else (10**9 if args.minutes else 8700)
     config = dataclasses.replace(config, episodes=episodes)
     settings = {
         "approach": args.approach,
         "preset": args.preset,
         "crm": args.crm,
+        "learner": args.learner,
         "dqn": dataclasses.asdict(config),
     }
     if args.resume:
@@ -133,103 +177,141 @@ def train_main(argv: Sequence[str] | None = None) -> int:
             )
         out.mkdir(parents=True, exist_ok=True)
         (out / "settings.json").write_text(json.dumps(settings, indent=2))
-    torch.set_num_threads(1)
+    return run_training(out, settings, config, args.minutes, resume=args.resume)
+
+
+def run_training(
+    out: Path,
+    settings: dict[str, Any],
+    config: DQNConfig,
+    minutes: float | None = None,
+    resume: bool = False,
+    every: int = 10,
+) -> int:
+    """Train the run that ``settings`` (as in settings.json) and ``config`` describe in
+    ``out``, for ``config.episodes`` or ``minutes``; prints a line every ``every``
+    episodes (0: none). Returns the exit code."""
+    from rl.dqn import Trainer
+    from rl.qlearning import TabularTrainer
+
     env = make_env(settings["approach"], settings["crm"])
-    trainer = Trainer(env, config, out, probes=probe_inputs(env))
-    if args.resume:
+    # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval does.
+    review_env = make_env("basic" if settings["approach"] == "basic" else "adjusted", None)
+    kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
+    trainer = kind(env, config, out, probes=probe_inputs(env), review_env=review_env)
+    if resume:
         trainer.resume()
-    deadline = time.monotonic() + args.minutes * 60 if args.minutes else None
+    deadline = time.monotonic() + minutes * 60 if minutes else None
     started = time.monotonic()
 
     def report(record: dict[str, Any]) -> None:
         if deadline is not None and time.monotonic() >= deadline:
             trainer.stop_requested = True
-        if record["episode"] % 10 == 0 or trainer.stop_requested:
+        if every and (record["episode"] % every == 0 or trainer.stop_requested):
+            review = record.get("review_throughput")
             print(
                 f"episode {record['episode']:5d}  throughput {record['throughput']:6.1f}/h  "
-                f"epsilon {record['epsilon']:.3f}  experiences {record['experiences_total']:,}  "
+                + (f"review {review:6.1f}/h  " if review is not None else "")
+                + f"epsilon {record['epsilon']:.3f}  experiences {record['experiences_total']:,}  "
                 f"{time.monotonic() - started:6.0f} s",
                 flush=True,
             )
 
-    trainer.train(on_episode=report)
-    print(f"stopped after episode {trainer.episode}; application model and checkpoint in {out}")
+    try:
+        trainer.train(on_episode=report)
+    except TrainingDiverged as error:
+        print(f"error: {out}: {error}", file=sys.stderr)
+        return 2
+    if every:
+        print(f"stopped after episode {trainer.episode}; application model and checkpoint in {out}")
     return 0
 
 
 # ====================================================================== evaluation
 
 
-class GreedyAgent:
-    """The application model acting greedily (``basic``: among allowed actions)."""
+class LearnedPolicy:
+    """A run's application model acting greedily (``basic``: among allowed actions,
+    unless trained without a mask). A reward-machine policy acts on the continuing
+    (adjusted) wrapper whichever mode trained it: in use the cell goes on after an error."""
+
+    name = "agent"
 
     def __init__(self, out: Path) -> None:
         settings = json.loads((out / "settings.json").read_text())
         self.approach = settings["approach"]
-        # In use the cell goes on after an error, so every reward-machine policy is
-        # evaluated on the continuing (adjusted) wrapper, whichever mode trained it.
+        self.learner = settings.get("learner", "dqn")
         self.eval_approach = "basic" if self.approach == "basic" else "adjusted"
-        self.config = DQNConfig(**settings["dqn"])
-        env = make_env(self.eval_approach, "thesis")
+        env = make_env(self.eval_approach, None)
         assert isinstance(env.observation_space, gym.spaces.Box)
-        self.net = q_network(int(env.observation_space.shape[0]), 9, self.config)
-        self.net.load_state_dict(torch.load(out / "application_model.pt"))
-        self.net.eval()
+        self.masked = False
+        self.forward: Callable[[Any], NDArray[Any]]
+        if self.learner == "tabular":
+            from rl.qlearning import load_table
 
-    def act(self, obs: np.ndarray[Any, Any], mask: np.ndarray[Any, Any] | None) -> int:
-        with torch.no_grad():
-            q = self.net(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))[0].numpy()
-        if mask is not None:
-            q = np.where(mask.astype(bool), q, -np.inf)
+            self.table = load_table(out / "application_model.npz")
+            self.forward = self.table.values_of
+        else:
+            config = DQNConfig(**settings["dqn"])
+            self.masked = self.approach == "basic" and config.mask != "none"
+            inputs = int(env.observation_space.shape[0])
+            net = load_model(out / "application_model.pt", inputs, 9, config)
+            self.forward = lambda obs: net.forward(np.asarray(obs, np.float32)[None])[0]
+
+    def make_env(self, config: CellConfig) -> gym.Env[Any, int]:
+        return make_env(self.eval_approach, None, config)
+
+    def start(self) -> None:
+        pass
+
+    def act(self, env: gym.Env[Any, int], obs: Any, info: dict[str, Any]) -> int:
+        q = self.forward(obs)
+        if self.masked:
+            q = np.where(np.asarray(info["action_mask"], bool), q, -np.inf)
         return int(np.argmax(q))
 
 
-def evaluate(
-    out: Path, episodes: int = 100, long_hours: float = 10.0, seed: int = 10_000
-) -> dict[str, Any]:
-    agent = GreedyAgent(out)
-    results: dict[str, Any] = {"approach": agent.approach}
+#: The baselines every evaluation plays on the same episodes as the agent.
+BASELINES = ("greedy", "optimal-cycle", "thesis")
 
-    def run(
-        config: CellConfig, run_seed: int
-    ) -> tuple[float, list[str], list[int], int, gym.Env[Any, int]]:
-        env = make_env(agent.eval_approach, "thesis", config)
-        obs, info = env.reset(seed=run_seed)
-        trace: list[str] = []
-        actions: list[int] = []
-        errors = 0
-        done = False
-        while not done:
-            mask = info.get("action_mask") if agent.approach == "basic" else None
-            action = agent.act(obs, mask)
-            obs, _, terminated, truncated, info = env.step(action)
-            actions.append(action)
-            errors += info.get("error") is not None
-            if isinstance(env, RewardMachineEnv):
-                trace.append(env.u)
-            done = terminated or truncated
-        cell = env.unwrapped.cell  # type: ignore[attr-defined]
-        return cell.delivered * 3600.0 / max(cell.time, 1e-9), trace, actions, errors, env
 
-    throughputs = [run(CellConfig(), seed + i)[0] for i in range(episodes)]
-    results["episodes"] = {
-        "n": episodes,
-        "throughput_mean": statistics.fmean(throughputs),
-        "throughput_sd": statistics.pstdev(throughputs),
-    }
-    long = CellConfig(episode_length=long_hours * 3600.0)
-    tp, trace, _, errors, env = run(long, seed - 1)
-    results["long_run"] = {"hours": long_hours, "throughput": tp, "errors": errors}
-    if isinstance(env, RewardMachineEnv):
-        meets, inf = env.meets_muller_condition()
-        results["long_run"]["meets_muller"] = meets
-        results["long_run"]["inf_set_of_tail"] = sorted(inf)
+def evaluate(out: Path, episodes: int = 100, long_hours: float = 10.0) -> dict[str, Any]:
+    """The agent and the baselines on the same validation episodes and long runs."""
+    agent = LearnedPolicy(out)
+    policies: dict[str, EvalPolicy] = {"agent": agent}
+    policies.update({name: Baseline(name) for name in BASELINES})
+    results: dict[str, Any] = {"approach": agent.approach, "learner": agent.learner}
+    seeds = episode_seeds("validation", episodes)
+    config = CellConfig()
+    validation: dict[str, list[EpisodeResult]] = {}
+    for name, policy in policies.items():
+        env = policy.make_env(config)
+        validation[name] = [play(policy, config, seed, env) for seed in seeds]
+    results["episodes"] = {name: summary(r) for name, r in validation.items()}
+    results["paired"] = compare(validation, against=("greedy", "optimal-cycle"))["agent"]
+    results["long_run"] = {}
+    for label, failures, index in (("failures", True, 0), ("no failures", False, 1)):
+        long = CellConfig(episode_length=long_hours * 3600.0, failures=failures)
+        seed = episode_seed("long-run", index)
+        row: dict[str, Any] = {"hours": long_hours, "seed": seed}
+        for name, policy in policies.items():
+            env = policy.make_env(long)
+            r = play(policy, long, seed, env)
+            row[name] = {"throughput": r.throughput, "errors": r.errors}
+            if name == "agent" and isinstance(env, RewardMachineEnv):
+                meets, inf = env.meets_muller_condition()
+                row["meets_muller"] = meets
+                row["inf_set_of_tail"] = sorted(inf)
+        results["long_run"][label] = row
     # The policy's cycle without failures, parts always waiting.
     steady = CellConfig(
         failures=False, interarrival_low=0.0, interarrival_high=4.0, episode_length=3 * 3600.0
     )
-    _, trace, actions, _, env = run(steady, seed - 2)
-    results["cycle"] = _cycle_lengths(env, actions, trace)
+    env = agent.make_env(steady)
+    run = play(agent, steady, episode_seed("long-run", 2), env, keep_actions=True)
+    trace = list(env.trace[1:]) if isinstance(env, RewardMachineEnv) else []
+    results["cycle"] = _cycle_lengths(env, list(run.actions_taken), trace)
+    results["cycle"]["throughput"] = run.throughput
     results["scenarios"] = {
         name: _scenario(agent, stations)
         for name, stations in (("A fails", (0,)), ("B fails", (1,)), ("both fail", (0, 1)))
@@ -246,6 +328,9 @@ def _cycle_lengths(env: gym.Env[Any, int], actions: list[int], trace: list[str])
     machine_tail = trace[len(trace) // 2 :]
     machine_cycle = _period(machine_tail) if trace else None
     cycle: dict[str, Any] = {"environment_actions": env_cycle, "machine_actions": machine_cycle}
+    if env_cycle is not None:
+        names = action_names(2)
+        cycle["actions"] = [names[a] for a in tail[:env_cycle]]
     if machine_cycle is not None:
         assert isinstance(env, RewardMachineEnv)
         cycle.update(_returns(machine_tail, machine_cycle, env.machine.initial))
@@ -276,22 +361,21 @@ def _period(sequence: Sequence[object]) -> int | None:
     return None
 
 
-def _scenario(agent: GreedyAgent, stations: tuple[int, ...]) -> str:
+def _scenario(agent: LearnedPolicy, stations: tuple[int, ...]) -> str:
     """Fail the given stations after a warm-up and report the policy's next actions."""
-    env = make_env(agent.eval_approach, "thesis", CellConfig(failures=False))
-    obs, info = env.reset(seed=77)
+    env = agent.make_env(CellConfig(failures=False))
+    obs, info = env.reset(seed=episode_seed("long-run", 3))
     for _ in range(60):
-        mask = info.get("action_mask") if agent.approach == "basic" else None
-        obs, _, _, _, info = env.step(agent.act(obs, mask))
+        obs, _, _, _, info = env.step(agent.act(env, obs, info))
     cell: GantryCell = env.unwrapped.cell  # type: ignore[attr-defined]
     for i in stations:
         cell.fail_station(i, repair_after=60.0)
     obs = _refresh(env)
+    info = {"action_mask": env.unwrapped.action_masks()}  # type: ignore[attr-defined]
     names = action_names(2)
     taken, delivered_before = [], cell.delivered
     for _ in range(12):
-        mask = env.unwrapped.action_masks() if agent.approach == "basic" else None  # type: ignore[attr-defined]
-        action = agent.act(obs, mask)
+        action = agent.act(env, obs, info)
         obs, _, _, _, info = env.step(action)
         taken.append(names[action] + (" (error)" if info.get("error") else ""))
     return (
@@ -311,37 +395,76 @@ def _refresh(env: gym.Env[Any, int]) -> np.ndarray[Any, Any]:
 
 def eval_main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="gantry-eval", description="Evaluate a trained application model."
+        prog="gantry-eval",
+        description="Evaluate a trained application model beside the baselines, on the same "
+        "episodes.",
     )
     parser.add_argument("dir")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--hours", type=float, default=10.0)
     args = parser.parse_args(argv)
-    out = Path(args.dir)
-    if not (out / "application_model.pt").exists():
-        print(
-            f"error: {out}: no application_model.pt (train with gantry-train first)",
-            file=sys.stderr,
+    if args.episodes < 2:
+        parser.error(
+            f"--episodes must be at least 2 (a paired standard error), not {args.episodes}"
         )
+    if not (0 < args.hours < float("inf")):
+        parser.error(f"--hours must be a positive number, not {args.hours}")
+    out = Path(args.dir)
+    model = "application_model.npz" if _learner(out) == "tabular" else "application_model.pt"
+    if not (out / model).exists():
+        print(f"error: {out}: no {model} (train with gantry-train first)", file=sys.stderr)
         return 2
     results = evaluate(out, args.episodes, args.hours)
     (out / "evaluation.json").write_text(json.dumps(results, indent=2))
-    e, long = results["episodes"], results["long_run"]
-    print(f"{out}: {results['approach']}")
-    mean, sd = e["throughput_mean"], e["throughput_sd"]
-    print(f"  {e['n']} twenty-minute episodes: {mean:.2f} parts/h (sd {sd:.2f})")
-    print(f"  {long['hours']:g} h run: {long['throughput']:.2f} parts/h, {long['errors']} errors")
-    if "meets_muller" in long:
-        tail = ", ".join(long["inf_set_of_tail"])
-        print(f"  trace meets 𝓕: {long['meets_muller']} (inf-set of the tail: {tail})")
+    print(report_text(out, results))
+    return 0
+
+
+def _learner(out: Path) -> str:
+    try:
+        return str(json.loads((out / "settings.json").read_text()).get("learner", "dqn"))
+    except (OSError, ValueError):
+        return "dqn"
+
+
+def report_text(out: Path, results: dict[str, Any]) -> str:
+    """What gantry-eval prints."""
+    lines = [f"{out}: {results['approach']} ({results['learner']})"]
+    n = results["episodes"]["agent"]["n"]
+    lines.append(f"  {n} twenty-minute validation episodes, the same for every policy:")
+    for name, e in results["episodes"].items():
+        lines.append(
+            f"    {name:14s} {e['throughput_mean']:7.2f} parts/h (sd {e['throughput_sd']:.2f}), "
+            f"{e['errors_mean']:.2f} errors per episode"
+        )
+    for against, p in results["paired"].items():
+        lines.append(
+            f"  agent - {against:14s} {p['mean_difference']:+.2f} parts/h "
+            f"(standard error {p['standard_error']:.2f}; wins/ties/losses "
+            f"{p['wins']}/{p['ties']}/{p['losses']})"
+        )
+    for label, row in results["long_run"].items():
+        parts = ", ".join(f"{name} {row[name]['throughput']:.2f}" for name in ("agent", *BASELINES))
+        lines.append(
+            f"  {row['hours']:g} h run, {label}: {parts} parts/h "
+            f"(agent errors {row['agent']['errors']})"
+        )
+        if "meets_muller" in row:
+            tail = ", ".join(row["inf_set_of_tail"])
+            lines.append(f"    trace meets 𝓕: {row['meets_muller']} (inf-set of the tail: {tail})")
     c = results["cycle"]
     env_len, machine_len = c["environment_actions"], c["machine_actions"]
-    print(f"  cycle: {env_len} environment actions, {machine_len} machine actions")
+    lines.append(
+        f"  cycle without failures, parts always waiting: {env_len} environment actions, "
+        f"{machine_len} machine actions, {c['throughput']:.2f} parts/h"
+    )
+    if c.get("actions"):
+        lines.append(f"    {'; '.join(c['actions'])}")
     if c.get("returns"):
-        print(f"  re-entries into {c['return_state']} after {c['returns']} actions")
+        lines.append(f"  re-entries into {c['return_state']} after {c['returns']} actions")
     for name, text in results["scenarios"].items():
-        print(f"  {name}: {text}")
-    return 0
+        lines.append(f"  {name}: {text}")
+    return "\n".join(lines)
 
 
 def train_cli() -> None:

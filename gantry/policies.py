@@ -3,11 +3,14 @@
 A policy maps the simulator (its state and the action mask) to an action:
 ``policy(cell) -> action``. ``random`` picks any action; ``masked-random`` any action
 that is not an error; ``greedy`` follows a dispatching rule; ``thesis`` is a scripted
-version of the learned policy the thesis describes in 9.3.1.
+version of the learned policy the thesis describes in 9.3.1; ``optimal-cycle`` plays
+the cycle of the throughput bound.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import random
 from collections.abc import Callable
 
@@ -22,8 +25,10 @@ from gantry.cell import (
     S_IN_PROGRESS,
     UNPROCESSED,
     GantryCell,
+    action_names,
     judge,
 )
+from gantry.config import CellConfig
 
 Policy = Callable[[GantryCell], int]
 
@@ -225,15 +230,67 @@ class ThesisPolicy:
         return IN
 
 
-POLICIES: dict[str, Callable[[int | None], Policy]] = {
-    "random": lambda seed: RandomPolicy(seed),
-    "masked-random": lambda seed: MaskedRandomPolicy(seed),
-    "greedy": lambda seed: GreedyPolicy(),
-    "thesis": lambda seed: ThesisPolicy(),
+_STATUS_OF_BOUND = {-1: S_EMPTY, -2: S_COMPLETED}
+
+
+@functools.cache
+def _optimal_cycle(config: CellConfig) -> tuple[tuple[tuple[int, ...], int], ...]:
+    """The bound's optimal cycle as (cell key, action) pairs; the key is what the cycle
+    state looks like to the cell: location, grippers, station statuses."""
+    from gantry.bound import throughput_bound
+
+    bound = throughput_bound(dataclasses.replace(config, failures=False))
+    names = action_names(config.grippers)
+    steps = []
+    for state, name in bound.cycle:
+        n = config.grippers
+        location, grippers, stations = state[0], state[1 : 1 + n], state[1 + n :]
+        statuses = tuple(_STATUS_OF_BOUND.get(s, S_IN_PROGRESS) for s in stations)
+        # An "idle (error)" edge stands for any error; the cycle then waits instead.
+        action = names.index(name) if name in names else _WAIT_OF[n]
+        steps.append(((location, *grippers, *statuses), action))
+    return tuple(steps)
+
+
+_WAIT_OF = {1: 6, 2: 8}
+
+
+class OptimalCyclePolicy:
+    """Plays the cycle of :func:`gantry.bound.throughput_bound` (the best possible
+    throughput without failures, parts always waiting). It follows the cycle while the
+    cell looks as the cycle expects (location, grippers, station statuses); where the
+    cell leaves it (a failure, no part waiting, an action that would be an error) it
+    acts as ``greedy`` and re-enters the cycle at the first state that matches."""
+
+    def __init__(self, config: CellConfig | None = None) -> None:
+        self.config = config or CellConfig()
+        self.cycle = _optimal_cycle(self.config)
+        self.greedy = GreedyPolicy()
+        self.position = 0  # the cycle step expected next
+
+    def __call__(self, cell: GantryCell) -> int:
+        key = (cell.location, *cell.grippers, *cell.stations)
+        n = len(self.cycle)
+        for offset in range(n):
+            k = (self.position + offset) % n
+            expected, action = self.cycle[k]
+            if expected == key and _valid(cell, action):
+                self.position = (k + 1) % n
+                return action
+        return self.greedy(cell)
+
+
+POLICIES: dict[str, Callable[[int | None, CellConfig], Policy]] = {
+    "random": lambda seed, config: RandomPolicy(seed),
+    "masked-random": lambda seed, config: MaskedRandomPolicy(seed),
+    "greedy": lambda seed, config: GreedyPolicy(),
+    "thesis": lambda seed, config: ThesisPolicy(),
+    "optimal-cycle": lambda seed, config: OptimalCyclePolicy(config),
 }
 
 
-def make_policy(name: str, seed: int | None = None) -> Policy:
+def make_policy(name: str, seed: int | None = None, config: CellConfig | None = None) -> Policy:
+    """A fresh policy (policies may keep state within an episode)."""
     if name not in POLICIES:
         raise KeyError(f"unknown policy {name!r}; choose from {', '.join(POLICIES)}")
-    return POLICIES[name](seed)
+    return POLICIES[name](seed, config or CellConfig())

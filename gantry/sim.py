@@ -8,48 +8,24 @@ import statistics
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 
-from gantry.cell import GantryCell
 from gantry.config import CellConfig, ConfigError
-from gantry.policies import POLICIES, make_policy
+from gantry.evaluation import Baseline, EpisodeResult, paired, play
+from gantry.policies import POLICIES
+from rl.seeds import Stream, episode_seeds
 
 
-@dataclass(frozen=True)
-class EpisodeStats:
-    throughput_per_hour: float
-    actions: int
-    errors: int
-    failures: int
-    delivered: int
-
-
-def run_episode(config: CellConfig, policy_name: str, seed: int) -> EpisodeStats:
+def run_episode(config: CellConfig, policy_name: str, seed: int) -> EpisodeResult:
     """One episode of ``config.episode_length`` seconds; same seed, same result."""
-    cell = GantryCell(config, seed=seed)
-    policy = make_policy(policy_name, seed)
-    actions = errors = 0
-    while True:
-        outcome = cell.step(policy(cell))
-        actions += 1
-        errors += outcome.error > 0
-        if outcome.truncated:
-            break
-    return EpisodeStats(
-        throughput_per_hour=cell.delivered * 3600.0 / config.episode_length,
-        actions=actions,
-        errors=errors,
-        failures=cell.failure_count,
-        delivered=cell.delivered,
-    )
+    return play(Baseline(policy_name, config, seed), config, seed)
 
 
-def summarise(episodes: Sequence[EpisodeStats]) -> dict[str, tuple[float, float]]:
+def summarise(episodes: Sequence[EpisodeResult]) -> dict[str, tuple[float, float]]:
     def mean_sd(values: list[float]) -> tuple[float, float]:
-        return statistics.fmean(values), statistics.pstdev(values) if len(values) > 1 else 0.0
+        return statistics.fmean(values), statistics.stdev(values) if len(values) > 1 else 0.0
 
     return {
-        "throughput per hour": mean_sd([e.throughput_per_hour for e in episodes]),
+        "throughput per hour": mean_sd([e.throughput for e in episodes]),
         "actions per episode": mean_sd([float(e.actions) for e in episodes]),
         "errors per episode": mean_sd([float(e.errors) for e in episodes]),
         "failures per episode": mean_sd([float(e.failures) for e in episodes]),
@@ -82,11 +58,22 @@ class _Progress:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="gantry-sim", description="Run a baseline policy on the gantry cell."
+        prog="gantry-sim",
+        description="Run baseline policies on the gantry cell, all on the same episodes.",
     )
-    parser.add_argument("--policy", choices=sorted(POLICIES), default="greedy")
+    parser.add_argument(
+        "--policy",
+        choices=sorted(POLICIES),
+        action="append",
+        help="repeat to compare several, paired against the first (default: greedy)",
+    )
     parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=0, help="episode i uses seed + i")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        help="episode i uses seed S + i (default: the validation episodes gantry-eval uses; "
+        "with --hours, the long-run episodes)",
+    )
     parser.add_argument("--hours", type=float, help="episode length in hours (default 20 minutes)")
     parser.add_argument("--no-failures", action="store_true", help="stations never fail")
     parser.add_argument("--grippers", type=int, choices=[1, 2], default=2)
@@ -96,6 +83,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
+    if args.seed is not None and args.seed < 0:
+        parser.error("--seed must be non-negative")
+    if args.hours is not None and not (args.hours > 0 and args.hours < float("inf")):
+        parser.error(f"--hours must be a positive number, not {args.hours}")
+    policies: list[str] = args.policy or ["greedy"]
     try:
         config = CellConfig(grippers=args.grippers, failures=not args.no_failures)
         if args.hours is not None:
@@ -111,23 +103,35 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"({bound.cycle_deliveries} parts per {bound.cycle_seconds:.3f} s cycle of "
             f"{len(bound.cycle)} actions; {bound.states} states searched)"
         )
-    progress = _Progress(args.episodes)
-    results: list[EpisodeStats] = []
-    for i in range(args.episodes):
-        results.append(run_episode(config, args.policy, args.seed + i))
-        progress.update(i + 1, statistics.fmean(e.throughput_per_hour for e in results))
-    progress.close()
+    if args.seed is not None:
+        seeds = [args.seed + i for i in range(args.episodes)]
+        where = f"seeds {args.seed}..{args.seed + args.episodes - 1}"
+    else:
+        stream: Stream = "long-run" if args.hours is not None else "validation"
+        seeds = episode_seeds(stream, args.episodes)
+        where = f"the first {args.episodes} {stream} episodes"
     hours = config.episode_length / 3600
     failures = "on" if config.failures else "off"
-    last_seed = args.seed + args.episodes - 1
-    print(
-        f"policy {args.policy}: {args.episodes} episode(s) of {hours:g} h, "
-        f"seeds {args.seed}..{last_seed}, failures {failures}"
-    )
-    for name, (mean, sd) in summarise(results).items():
-        print(f"  {name:22s} {mean:9.2f}  (sd {sd:.2f})")
-    delivered = sum(e.delivered > 0 for e in results)
-    print(f"  episodes with a delivery {100 * delivered / len(results):8.1f} %")
+    results: dict[str, list[EpisodeResult]] = {}
+    for name in policies:
+        progress = _Progress(args.episodes)
+        episodes: list[EpisodeResult] = []
+        for i, seed in enumerate(seeds):
+            episodes.append(run_episode(config, name, seed))
+            progress.update(i + 1, statistics.fmean(e.throughput for e in episodes))
+        progress.close()
+        results[name] = episodes
+        print(
+            f"policy {name}: {args.episodes} episode(s) of {hours:g} h, {where}, "
+            f"failures {failures}"
+        )
+        for label, (mean, sd) in summarise(episodes).items():
+            print(f"  {label:22s} {mean:9.2f}  (sd {sd:.2f})")
+        delivered = sum(e.delivered > 0 for e in episodes)
+        print(f"  episodes with a delivery {100 * delivered / len(episodes):8.1f} %")
+    first = policies[0]
+    for name in policies[1:]:
+        print(f"{name} against {first}, paired: {paired(results[name], results[first]).text()}")
     return 0
 
 

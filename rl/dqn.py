@@ -3,14 +3,15 @@
 One loop trains the thesis's three approaches (gantry-cell.md, "three learning
 approaches"): ``adjusted`` and ``original`` learn on a :class:`RewardMachineEnv` from
 every non-terminal machine state's experience; ``basic`` learns on the plain
-environment, choosing and bootstrapping only over the actions its mask allows.
+environment. The network is the thesis's small MLP; its train step is written out in
+numpy (:mod:`rl.mlp`), which on this network is several times faster than eager PyTorch.
 """
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import json
+import math
 import random
 import signal
 import time
@@ -21,15 +22,24 @@ from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
-import torch
 from numpy.typing import NDArray
-from torch import nn
 
 from rl.checkpoint import load, save_atomic
+from rl.mlp import MLP, Adam, Gradients, Layout, init_like_torch, masked_max, select
 from rl.replay import ReplayMemory
+from rl.seeds import episode_seed, episode_seeds
 from rl.wrapper import RewardMachineEnv
 
 Approach = Literal["adjusted", "original", "basic"]
+PRESETS: dict[str, tuple[str, ...]] = {
+    "adjusted": ("thesis", "fast"),
+    "original": ("thesis", "origRM1", "origRM2"),
+    "basic": ("thesis", "basicModel2"),
+}
+
+
+class TrainingDiverged(RuntimeError):
+    """The loss became NaN or infinite: the Q-values diverged."""
 
 
 @dataclass(frozen=True)
@@ -55,9 +65,23 @@ class DQNConfig:
     relu_layers: int = 3  # the thesis: four hidden layers, three of them ReLU
     #: Not given by the thesis: Adam with this learning rate (our choice).
     learning_rate: float = 1e-3
-    #: basic approach: "multiply" (the thesis's multiply layer: masked Q-values become 0)
-    #: or "neg-inf" (masked Q-values are -inf: never chosen, never bootstrapped).
-    mask: Literal["multiply", "neg-inf"] = "neg-inf"
+    #: The step size of the tabular learner (rl.qlearning.TabularTrainer).
+    alpha: float = 0.1
+    #: basic approach: "multiply" (the thesis's multiply layer: masked Q-values become 0
+    #: in the bootstrap target; acting is masked), "neg-inf" (masked actions are never
+    #: chosen, never bootstrapped) or "none" (no mask anywhere: invalid actions are
+    #: errors, as for the reward-machine approaches; thesis basicModel2).
+    mask: Literal["multiply", "neg-inf", "none"] = "neg-inf"
+    #: > 0: epsilon falls linearly per action from epsilon_start to min_epsilon over
+    #: this many actions, from the first action on (epsilon_decay is then unused).
+    epsilon_decay_actions: int = 0
+    #: Model selection. "review": the thesis's rule, the epsilon-greedy training
+    #: episodes' mean throughput since the last target update; "evaluate": the greedy
+    #: policy played on ``review_episodes`` fixed review episodes (a seed stream of its
+    #: own) every ``select_every`` episodes.
+    select: Literal["review", "evaluate"] = "review"
+    select_every: int = 25
+    review_episodes: int = 5
     seed: int = 0
     checkpoint_every: int = 25  # episodes
     #: ...but not sooner than this after the last checkpoint: the original approach's
@@ -70,16 +94,25 @@ class DQNConfig:
 
     @staticmethod
     def preset(approach: Approach, variant: str = "thesis") -> DQNConfig:
-        """``adjusted``; ``original`` (variant ``origRM1``: decay 0.999, default;
-        ``origRM2``: 0.998); ``basic`` (variant ``basicModel2``: the adjusted approach's
-        parameters, no mask layer)."""
+        """``adjusted`` (variant ``fast``: learns within minutes, see docs/results.md);
+        ``original`` (``origRM1``: decay 0.999, the default; ``origRM2``: 0.998);
+        ``basic`` (``basicModel2``: the adjusted approach's parameters, no mask)."""
+        if approach not in PRESETS:
+            raise ValueError(f"unknown approach {approach!r}; choose from {', '.join(PRESETS)}")
+        if variant not in PRESETS[approach]:
+            raise ValueError(
+                f"preset {variant!r} is not one of the {approach} approach's: "
+                f"{', '.join(PRESETS[approach])}"
+            )
         if approach == "adjusted":
+            if variant == "fast":
+                return FAST
             return DQNConfig(approach="adjusted")
         if approach == "original":
             decay = 0.998 if variant == "origRM2" else 0.999
             return DQNConfig(approach="original", epsilon_decay=decay)
         if variant == "basicModel2":
-            return DQNConfig(approach="basic", mask="neg-inf")
+            return DQNConfig(approach="basic", mask="none")
         return DQNConfig(
             approach="basic",
             memory_size=50_000,
@@ -90,7 +123,17 @@ class DQNConfig:
         )
 
 
-def q_network(inputs: int, outputs: int, config: DQNConfig) -> nn.Sequential:
+def layout(inputs: int, outputs: int, config: DQNConfig) -> Layout:
+    """The thesis's network: ``hidden_layers`` of ``hidden_units``, the first
+    ``relu_layers`` of them followed by a ReLU."""
+    return Layout.of(inputs, outputs, config.hidden_layers, config.hidden_units, config.relu_layers)
+
+
+def q_network(inputs: int, outputs: int, config: DQNConfig) -> Any:
+    """The same network as a PyTorch ``nn.Sequential`` (for users of PyTorch, and the
+    reference the numpy step is tested and benchmarked against)."""
+    from torch import nn
+
     layers: list[nn.Module] = []
     size = inputs
     for i in range(config.hidden_layers):
@@ -112,17 +155,20 @@ class Trainer:
         out: str | Path,
         throughput: Callable[[list[dict[str, Any]], float], float] | None = None,
         probes: Mapping[str, NDArray[np.float32]] | None = None,
+        review_env: gym.Env[Any, int] | None = None,
     ) -> None:
         """``probes``: named network inputs whose Q-values the metrics record every
-        ``config.probe_every`` episodes."""
+        ``config.probe_every`` episodes. ``review_env``: where ``select="evaluate"``
+        plays the greedy policy (default ``env``; its observations must match)."""
         self.env, self.config, self.out = env, config, Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.throughput = throughput or _default_throughput
-        torch.manual_seed(config.seed)
+        self.review_env = review_env or env
         self.rng = random.Random(config.seed)
         self.np_rng = np.random.default_rng(config.seed)
         space = env.observation_space
-        assert isinstance(space, gym.spaces.Box)
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise ValueError("the DQN needs a 1-D Box observation space")
         self.n_actions = int(env.action_space.n)  # type: ignore[attr-defined]
         self.input_size = int(space.shape[0])
         self.probes = {name: np.asarray(x, np.float32) for name, x in (probes or {}).items()}
@@ -133,26 +179,102 @@ class Trainer:
                 )
         # The memory statistics group inputs by their environment part.
         self.env_columns = self.input_size
+        self.machine_columns = 0
         if isinstance(env, RewardMachineEnv):
-            self.env_columns -= len(env.machine_states)
-        self.q = q_network(self.input_size, self.n_actions, config)
-        self.target = copy.deepcopy(self.q)
-        self.application = copy.deepcopy(self.q)
-        # fused: one kernel per step instead of one per tensor, a third off each step
-        self.optimizer = torch.optim.Adam(self.q.parameters(), lr=config.learning_rate, fused=True)
-        self.memory = ReplayMemory(config.memory_size, self.input_size, self.n_actions)
+            self.machine_columns = len(env.machine_states)
+            self.env_columns -= self.machine_columns
+        # One-hot rows of the machine states; the last row (index -1) is F's zeros.
+        self._one_hot = np.vstack(
+            [np.eye(self.machine_columns, dtype=np.float32), np.zeros(self.machine_columns)]
+        ).astype(np.float32)
+        self._build_learner()
         self.epsilon = config.epsilon_start
         self.episode = 0
         self.actions_total = 0
+        self.gradient_steps = 0
         self.review: list[float] = []  # throughputs since the last target update
         self.application_score = -float("inf")
         self.first_failure_episode: int | None = None
         self.first_fill_recorded = False
         self.stop_requested = False
+        self._review_seeds = episode_seeds("review", config.review_episodes)
+
+    # ------------------------------------------------------------------ the learner
+    # What a learner other than the DQN (rl.qlearning.TabularTrainer) replaces.
+    def _build_learner(self) -> None:
+        c = self.config
+        self.layout = layout(self.input_size, self.n_actions, c)
+        self.q = init_like_torch(self.layout, c.seed)
+        self.target = self.q.copy()
+        self.application = self.q.copy()
+        self.gradients = Gradients(self.layout)
+        self.optimizer = Adam(self.q.flat, lr=c.learning_rate)
+        self.memory = ReplayMemory(c.memory_size, self.input_size, self.n_actions)
+
+    def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The online Q-values of a batch of inputs."""
+        return self.q.forward(inputs)
+
+    def learn(self) -> float | None:
+        """Learn after a step; the loss, or None where nothing was learned."""
+        c = self.config
+        if self.memory.size >= c.min_replay and self.rng.random() < c.train_probability:
+            return self.train_step()
+        return None
+
+    def update_target(self) -> None:
+        self.target.load(self.q)
+
+    def keep_application(self) -> None:
+        self.application.load(self.q)
+
+    @property
+    def experiences_total(self) -> int:
+        return self.memory.added
+
+    @property
+    def memory_fills(self) -> int:
+        return self.memory.filled_count
+
+    def learner_state(self) -> dict[str, Any]:
+        return {
+            "q": self.q.flat.copy(),
+            "target": self.target.flat.copy(),
+            "application": self.application.flat.copy(),
+            "optimizer": self.optimizer.state_dict(),
+            "memory": self.memory.state_dict(),
+            "gradient_steps": self.gradient_steps,
+        }
+
+    def load_learner_state(self, state: dict[str, Any]) -> None:
+        self.q.flat[:] = state["q"]
+        self.target.flat[:] = state["target"]
+        self.application.flat[:] = state["application"]
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.memory.load_state_dict(state["memory"])
+        self.gradient_steps = state["gradient_steps"]
+
+    def save_application(self) -> None:
+        save_model(self.application, self.out / "application_model.pt")
+
+    def write_memory_statistics(self, moment: str) -> None:
+        """Add the memory's statistics now, under ``moment``, to memory_stats.json."""
+        if not self.memory.size:
+            return
+        path = self.out / "memory_stats.json"
+        stats = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+        stats[moment] = {
+            "episode": self.episode,
+            **self.memory.statistics(self.env_columns),
+        }
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(stats, indent=1), encoding="utf-8")
+        tmp.replace(path)
 
     # ------------------------------------------------------------------ acting
     def _mask(self, info: dict[str, Any]) -> np.ndarray[Any, Any]:
-        if self.config.approach == "basic" and "action_mask" in info:
+        c = self.config
+        if c.approach == "basic" and c.mask != "none" and "action_mask" in info:
             return np.asarray(info["action_mask"], dtype=bool)
         return np.ones(self.n_actions, dtype=bool)
 
@@ -162,48 +284,45 @@ class Trainer:
         allowed = np.flatnonzero(mask)
         if not greedy and self.rng.random() < self.epsilon:
             return int(allowed[self.rng.randrange(len(allowed))])
-        with torch.no_grad():
-            q = self.q(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))[0].numpy()
-        q = np.where(mask, q, -np.inf)
-        return int(np.argmax(q))
+        q = self.q_values(np.asarray(obs, np.float32)[None])[0]
+        return int(np.argmax(np.where(mask, q, -np.inf)))
 
     # ------------------------------------------------------------------ learning
     def train_step(self) -> float:
+        """One gradient step on a sampled batch; returns the loss."""
         c = self.config
-        batch = self.memory.sample(c.batch_size, self.np_rng)
-        inputs = torch.as_tensor(batch["inputs"])
-        next_inputs = torch.as_tensor(batch["next_inputs"])
-        actions = torch.as_tensor(batch["actions"])
-        rewards = torch.as_tensor(batch["rewards"])
-        terminals = torch.as_tensor(batch["terminals"])
-        durations = torch.as_tensor(batch["durations"])
-        next_masks = torch.as_tensor(batch["next_masks"])
-        with torch.no_grad():
-            next_q = self.target(next_inputs)
-            if c.approach == "basic":
-                if c.mask == "multiply":
-                    next_q = next_q * next_masks  # the thesis's multiply layer
-                else:
-                    next_q = next_q.masked_fill(~next_masks, -float("inf"))
-            if c.double_dqn:
-                online = self.q(next_inputs)
-                if c.approach == "basic":
-                    online = online.masked_fill(~next_masks, -float("inf"))
-                best = next_q.gather(1, online.argmax(1, keepdim=True)).squeeze(1)
-            else:
-                best = next_q.max(1).values
-            best = torch.where(torch.isfinite(best), best, torch.zeros_like(best))
-            discount = (
-                c.gamma**durations if c.time_discount else torch.full_like(durations, c.gamma)
+        masked = c.approach == "basic" and c.mask != "none"
+        batch = self.memory.sample(c.batch_size, self.np_rng, masks=masked)
+        with np.errstate(invalid="ignore", over="ignore"):  # a non-finite loss is caught below
+            loss = self._loss_and_gradients(batch)
+        if not math.isfinite(loss):
+            raise TrainingDiverged(
+                f"the loss is {loss} at episode {self.episode}, gradient step "
+                f"{self.gradient_steps + 1}: the Q-values diverged (try a lower "
+                "learning_rate or loss='huber'); the last checkpoint is kept"
             )
-            target = rewards + torch.where(terminals, torch.zeros_like(best), discount * best)
-        predicted = self.q(inputs).gather(1, actions.unsqueeze(1)).squeeze(1)
-        loss_fn = nn.functional.mse_loss if c.loss == "mse" else nn.functional.smooth_l1_loss
-        loss = loss_fn(predicted, target)
-        self.optimizer.zero_grad()
-        loss.backward()  # type: ignore[no-untyped-call]
-        self.optimizer.step()
-        return float(loss.detach())
+        self.optimizer.step(self.gradients.flat)
+        self.gradient_steps += 1
+        return loss
+
+    def _loss_and_gradients(self, batch: dict[str, NDArray[Any]]) -> float:
+        c = self.config
+        next_inputs = batch["next_inputs"]
+        masks = batch.get("next_masks")
+        next_q = self.target.forward(next_inputs)
+        if c.double_dqn:
+            if masks is not None and c.mask == "multiply":
+                next_q = next_q * masks  # the thesis's multiply layer
+            choice = select(self.q.forward(next_inputs), masks, "neg-inf")
+            best = next_q[np.arange(len(choice)), choice]
+        else:
+            best = masked_max(next_q, masks, c.mask)
+        gamma = np.float32(c.gamma)
+        discount = np.power(gamma, batch["durations"]) if c.time_discount else gamma
+        target = batch["rewards"] + np.where(batch["terminals"], 0.0, discount * best)
+        return self.gradients.loss_and_backward(
+            self.q, batch["inputs"], batch["actions"], target.astype(np.float32), c.loss
+        )
 
     def remember(
         self,
@@ -223,25 +342,68 @@ class Trainer:
                 next_obs,
                 terminated,
                 float(info.get("duration", 1.0)),
-                self._mask(info),
+                np.asarray(info["action_mask"], bool) if "action_mask" in info else None,
             )
             return 1
-        env = self.env
-        assert isinstance(env, RewardMachineEnv)
-        for e in info["experiences"]:
-            u_in = env.observation_of(e.observation, env.machine_states[e.machine])
-            if e.terminal:
-                next_in = np.zeros(self.input_size, np.float32)
-            else:
-                next_in = env.observation_of(e.next_observation, env.machine_states[e.next_machine])
-            self.memory.add(u_in, e.action, e.reward, next_in, e.terminal, e.duration)
-        return len(info["experiences"])
+        rows = self.experience_rows(info)
+        self.memory.add_many(*rows)
+        return len(rows[1])
+
+    def experience_rows(
+        self, info: dict[str, Any]
+    ) -> tuple[
+        NDArray[np.float32],
+        NDArray[np.int64],
+        NDArray[np.float32],
+        NDArray[np.float32],
+        NDArray[np.bool_],
+        NDArray[np.float32],
+    ]:
+        """A step's counterfactual experiences as network inputs: inputs, actions,
+        rewards, next inputs (zeros where terminal), terminal flags, durations."""
+        experiences = info["experiences"]
+        one_hot = self._one_hot
+        machines = np.fromiter((e.machine for e in experiences), np.int64)
+        next_machines = np.fromiter((e.next_machine for e in experiences), np.int64)
+        terminal = np.fromiter((e.terminal for e in experiences), np.bool_)
+        inputs = np.hstack([np.stack([e.observation for e in experiences]), one_hot[machines]])
+        next_inputs = np.hstack(
+            [np.stack([e.next_observation for e in experiences]), one_hot[next_machines]]
+        )
+        next_inputs[terminal] = 0.0
+        return (
+            inputs,
+            np.fromiter((e.action for e in experiences), np.int64),
+            np.fromiter((e.reward for e in experiences), np.float32),
+            next_inputs,
+            terminal,
+            np.fromiter((e.duration for e in experiences), np.float32),
+        )
+
+    # ------------------------------------------------------------------ selection
+    def review_score(self) -> float:
+        """Mean throughput of the greedy online policy on the fixed review episodes."""
+        env = self.review_env
+        scores = []
+        for seed in self._review_seeds:
+            obs, info = env.reset(seed=seed)
+            infos: list[dict[str, Any]] = []
+            duration, done = 0.0, False
+            while not done:
+                obs, _, terminated, truncated, info = env.step(
+                    self.act(obs, self._mask(info), greedy=True)
+                )
+                duration += float(info.get("duration", 1.0))
+                infos.append({"delivered": info.get("delivered", False)})
+                done = terminated or truncated
+            scores.append(self.throughput(infos, duration))
+        return float(np.mean(scores))
 
     # ------------------------------------------------------------------ the loop
     def run_episode(self) -> dict[str, Any]:
         c = self.config
         start = time.perf_counter()
-        obs, info = self.env.reset(seed=c.seed * 1_000_003 + self.episode)
+        obs, info = self.env.reset(seed=episode_seed("training", self.episode, c.seed))
         mask = self._mask(info)
         total = duration = 0.0
         steps = experiences = errors = 0
@@ -253,10 +415,14 @@ class Trainer:
             next_obs, raw_reward, terminated, truncated, info = self.env.step(action)
             reward = float(raw_reward)
             experiences += self.remember(obs, action, reward, next_obs, info, terminated)
-            if self.memory.size >= c.min_replay and self.rng.random() < c.train_probability:
-                losses.append(self.train_step())
+            loss = self.learn()
+            if loss is not None:
+                losses.append(loss)
             if info.get("failures") and self.first_failure_episode is None:
                 self.first_failure_episode = self.episode
+            if c.epsilon_decay_actions > 0:
+                done_share = min(1.0, (self.actions_total + steps + 1) / c.epsilon_decay_actions)
+                self.epsilon = c.epsilon_start + done_share * (c.min_epsilon - c.epsilon_start)
             total += reward
             duration += float(info.get("duration", 1.0))
             errors += info.get("error") is not None
@@ -266,16 +432,20 @@ class Trainer:
         self.actions_total += steps
         score = self.throughput(infos, duration)
         self.review.append(score)
-        if self.memory.filled_count > 0:
+        if self.memory_fills > 0 and c.epsilon_decay_actions == 0:
             self.epsilon = max(c.min_epsilon, self.epsilon * c.epsilon_decay)
         app_updated = False
+        review_score: float | None = None
         if (self.episode + 1) % c.target_update_episodes == 0:
-            self.target.load_state_dict(self.q.state_dict())
-            mean = float(np.mean(self.review))
-            if mean > self.application_score:
-                self.application.load_state_dict(self.q.state_dict())
-                self.application_score, app_updated = mean, True
+            self.update_target()
+            if c.select == "review":
+                review_score = float(np.mean(self.review))
             self.review = []
+        if c.select == "evaluate" and (self.episode + 1) % c.select_every == 0:
+            review_score = self.review_score()
+        if review_score is not None and review_score > self.application_score:
+            self.keep_application()
+            self.application_score, app_updated = review_score, True
         record: dict[str, Any] = {
             "episode": self.episode,
             "throughput": score,
@@ -284,19 +454,22 @@ class Trainer:
             "steps": steps,
             "errors": errors,
             "actions_total": self.actions_total,
-            "experiences_total": self.memory.added,
-            "memory_fills": self.memory.filled_count,
+            "experiences_total": self.experiences_total,
+            "memory_fills": self.memory_fills,
             "epsilon": self.epsilon,
             "loss": float(np.mean(losses)) if losses else None,
             "first_failure_episode": self.first_failure_episode,
             "application_updated": app_updated,
+            "gradient_steps": self.gradient_steps,
             "wall_seconds": time.perf_counter() - start,
         }
+        if c.select == "evaluate" and review_score is not None:
+            record["review_throughput"] = review_score
         if isinstance(self.env, RewardMachineEnv):
             record["machine_states_visited"] = sorted(set(self.env.trace))
         if self.probes and self.episode % c.probe_every == 0:
             record["probe_q"] = self.probe_values()
-        if self.memory.filled_count > 0 and not self.first_fill_recorded:
+        if self.memory_fills > 0 and not self.first_fill_recorded:
             self.write_memory_statistics("first_fill")
             self.first_fill_recorded = True
         self.episode += 1
@@ -305,21 +478,8 @@ class Trainer:
     def probe_values(self) -> dict[str, list[float]]:
         """The Q-network's values of every action in each probe state."""
         names = list(self.probes)
-        with torch.no_grad():
-            q = self.q(torch.as_tensor(np.stack([self.probes[n] for n in names]))).numpy()
+        q = self.q_values(np.stack([self.probes[n] for n in names]))
         return {n: [float(v) for v in q[i]] for i, n in enumerate(names)}
-
-    def write_memory_statistics(self, moment: str) -> None:
-        """Add the memory's statistics now, under ``moment``, to memory_stats.json."""
-        path = self.out / "memory_stats.json"
-        stats = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
-        stats[moment] = {
-            "episode": self.episode,
-            **self.memory.statistics(self.env_columns),
-        }
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(stats, indent=1), encoding="utf-8")
-        tmp.replace(path)
 
     def train(
         self,
@@ -359,8 +519,7 @@ class Trainer:
                         last_save = time.monotonic()
             if self.stop_requested:
                 self.save()
-            if self.memory.size:
-                self.write_memory_statistics("end")
+            self.write_memory_statistics("end")
         finally:
             signal.signal(signal.SIGINT, previous)
 
@@ -368,11 +527,7 @@ class Trainer:
     def state_dict(self) -> dict[str, Any]:
         return {
             "config": dataclasses.asdict(self.config),
-            "q": self.q.state_dict(),
-            "target": self.target.state_dict(),
-            "application": self.application.state_dict(),
-            "optimizer": self.optimizer.state_dict(),
-            "memory": self.memory.state_dict(),
+            **self.learner_state(),
             "epsilon": self.epsilon,
             "episode": self.episode,
             "actions_total": self.actions_total,
@@ -382,32 +537,25 @@ class Trainer:
             "first_fill_recorded": self.first_fill_recorded,
             "random": self.rng.getstate(),
             "numpy": self.np_rng.bit_generator.state,
-            "torch": torch.get_rng_state(),
         }
 
     def save(self) -> Path:
         path = self.out / "checkpoint.pt"
         save_atomic(self.state_dict(), path)
-        torch.save(self.application.state_dict(), self.out / "application_model.pt.tmp")
-        (self.out / "application_model.pt.tmp").replace(self.out / "application_model.pt")
+        self.save_application()
         return path
 
     def resume(self) -> None:
         """Continue exactly where the last checkpoint stopped; later log lines are cut."""
         state = load(self.out / "checkpoint.pt")
-        self.q.load_state_dict(state["q"])
-        self.target.load_state_dict(state["target"])
-        self.application.load_state_dict(state["application"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        self.memory.load_state_dict(state["memory"])
+        self.load_learner_state(state)
         self.epsilon, self.episode = state["epsilon"], state["episode"]
         self.actions_total, self.review = state["actions_total"], list(state["review"])
         self.application_score = state["application_score"]
         self.first_failure_episode = state["first_failure_episode"]
-        self.first_fill_recorded = state.get("first_fill_recorded", self.memory.filled_count > 0)
+        self.first_fill_recorded = state["first_fill_recorded"]
         self.rng.setstate(state["random"])
         self.np_rng.bit_generator.state = state["numpy"]
-        torch.set_rng_state(state["torch"])
         log = self.out / "metrics.jsonl"
         if log.exists():
             lines = log.read_text(encoding="utf-8").splitlines()[: self.episode]
@@ -420,3 +568,32 @@ def _default_throughput(infos: list[dict[str, Any]], duration: float) -> float:
     """Deliveries per hour of simulated time (``info["delivered"]`` flags)."""
     delivered = sum(bool(i.get("delivered")) for i in infos)
     return delivered * 3600.0 / duration if duration > 0 else 0.0
+
+
+def save_model(net: MLP, path: str | Path) -> None:
+    """Write a network as a PyTorch ``nn.Sequential`` state dict (atomically), so that
+    :func:`q_network` and :func:`load_model` both read it."""
+    import torch
+
+    save_atomic({k: torch.from_numpy(v) for k, v in net.state_dict().items()}, path)
+
+
+def load_model(path: str | Path, inputs: int, outputs: int, config: DQNConfig) -> MLP:
+    """A network written by :func:`save_model` (or any such PyTorch state dict)."""
+    net = MLP(layout(inputs, outputs, config))
+    net.load_state_dict(load(path))
+    return net
+
+
+#: ``--preset fast`` of the adjusted approach: chosen by the sweep in docs/results.md
+#: ("A preset that learns quickly") on review episodes, never on validation episodes.
+FAST = DQNConfig(
+    approach="adjusted",
+    memory_size=50_000,
+    min_replay=2_000,
+    epsilon_decay_actions=30_000,
+    double_dqn=True,
+    select="evaluate",
+    select_every=10,
+    review_episodes=5,
+)

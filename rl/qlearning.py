@@ -1,15 +1,19 @@
-"""Tabular Q-learning with counterfactual experiences (original and adjusted CRM)."""
+"""Tabular Q-learning with counterfactual experiences (original and adjusted CRM):
+``train_q_learning`` for small examples, :class:`TabularTrainer` with the DQN's
+training loop (model selection, checkpoints, metrics) for the experiments."""
 
 from __future__ import annotations
 
 import random
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rl.dqn import Trainer
 from rl.wrapper import Experience, RewardMachineEnv
 
 
@@ -116,3 +120,140 @@ def greedy_episode(env: RewardMachineEnv, table: QTable, seed: int) -> dict[str,
         done = terminated or truncated
     meets, inf = env.meets_muller_condition()
     return {"return": total, "steps": steps, "meets_muller": meets, "inf_set": sorted(inf)}
+
+
+class TabularTrainer(Trainer):
+    """SMDP Q-learning (``gamma ** duration``) with the same experiences as the DQN,
+    counterfactual ones included, on a finite observation space: a table with one row
+    of Q-values per observed network input. Everything else (acting, epsilon, model
+    selection, checkpoints, metrics) is :class:`rl.dqn.Trainer`'s.
+
+    ``config.alpha`` is the step size; epsilon must fall per action
+    (``epsilon_decay_actions`` > 0), as there is no replay memory to wait for.
+    """
+
+    def _build_learner(self) -> None:
+        if self.config.epsilon_decay_actions <= 0:
+            raise ValueError("the tabular learner needs epsilon_decay_actions > 0")
+        if not 0 < self.config.alpha <= 1:
+            raise ValueError(f"alpha must be in (0, 1], not {self.config.alpha}")
+        self.table: dict[bytes, NDArray[np.float64]] = {}
+        self.application_table: dict[bytes, NDArray[np.float64]] = {}
+        self.updates = 0
+        self._zeros = np.zeros(self.n_actions)
+
+    def _row(self, x: NDArray[np.float32]) -> NDArray[np.float64]:
+        key = x.tobytes()
+        row = self.table.get(key)
+        if row is None:
+            row = self.table[key] = np.zeros(self.n_actions)
+        return row
+
+    def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:
+        return np.stack(
+            [self.table.get(np.asarray(x, np.float32).tobytes(), self._zeros) for x in inputs]
+        ).astype(np.float32)
+
+    def remember(
+        self,
+        obs: NDArray[Any],
+        action: int,
+        reward: float,
+        next_obs: NDArray[Any],
+        info: dict[str, Any],
+        terminated: bool,
+    ) -> int:
+        c = self.config
+        if c.approach == "basic":
+            rows = (
+                np.asarray(obs, np.float32)[None],
+                np.array([action]),
+                np.array([reward], np.float32),
+                np.asarray(next_obs, np.float32)[None],
+                np.array([terminated]),
+                np.array([float(info.get("duration", 1.0))], np.float32),
+            )
+        else:
+            rows = self.experience_rows(info)
+        for x, a, r, nx, terminal, d in zip(*rows, strict=True):
+            target = float(r)
+            if not terminal:
+                discount = c.gamma ** float(d) if c.time_discount else c.gamma
+                target += discount * float(self._row(nx).max())
+            row = self._row(x)
+            row[a] += c.alpha * (target - row[a])
+        self.updates += len(rows[1])
+        return len(rows[1])
+
+    def learn(self) -> float | None:
+        return None  # remember() learned already
+
+    def update_target(self) -> None:
+        pass  # the table bootstraps from itself
+
+    def keep_application(self) -> None:
+        self.application_table = {k: v.copy() for k, v in self.table.items()}
+
+    @property
+    def experiences_total(self) -> int:
+        return self.updates
+
+    @property
+    def memory_fills(self) -> int:
+        return 0
+
+    def learner_state(self) -> dict[str, Any]:
+        return {
+            "table": {k: v.copy() for k, v in self.table.items()},
+            "application_table": {k: v.copy() for k, v in self.application_table.items()},
+            "updates": self.updates,
+        }
+
+    def load_learner_state(self, state: dict[str, Any]) -> None:
+        self.table = {k: np.array(v) for k, v in state["table"].items()}
+        self.application_table = {k: np.array(v) for k, v in state["application_table"].items()}
+        self.updates = state["updates"]
+
+    def save_application(self) -> None:
+        save_table(
+            self.application_table,
+            self.input_size,
+            self.n_actions,
+            self.out / "application_model.npz",
+        )
+
+    def write_memory_statistics(self, moment: str) -> None:
+        pass  # no replay memory
+
+
+class TableModel:
+    """A saved Q-table: Q-values of a network input (zeros where never seen)."""
+
+    def __init__(self, inputs: NDArray[np.float32], values: NDArray[np.float64]) -> None:
+        self.rows = {x.tobytes(): v for x, v in zip(inputs, values, strict=True)}
+        self.zeros = np.zeros(values.shape[1])
+
+    def values_of(self, x: NDArray[Any]) -> NDArray[np.float64]:
+        row: NDArray[np.float64] = self.rows.get(np.asarray(x, np.float32).tobytes(), self.zeros)
+        return row
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+
+def save_table(
+    table: dict[bytes, NDArray[np.float64]], input_size: int, n_actions: int, path: Path
+) -> None:
+    """Write a Q-table as ``inputs`` and ``values`` arrays (atomically)."""
+    keys = sorted(table)
+    inputs = np.array([np.frombuffer(k, np.float32) for k in keys], np.float32)
+    values = np.array([table[k] for k in keys]).reshape(len(keys), n_actions)
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("wb") as handle:
+        np.savez(handle, inputs=inputs.reshape(len(keys), input_size), values=values)
+    tmp.replace(path)
+
+
+def load_table(path: Path) -> TableModel:
+    with np.load(path) as data:
+        return TableModel(data["inputs"], data["values"])

@@ -13,14 +13,22 @@ class ReplayMemory:
     masked baseline) the next state's action mask."""
 
     def __init__(self, capacity: int, input_size: int, n_actions: int) -> None:
+        if capacity < 1:
+            raise ValueError(f"a replay memory needs a capacity of at least 1, not {capacity}")
         self.capacity = capacity
-        self.inputs = np.zeros((capacity, input_size), np.float32)
-        self.next_inputs = np.zeros((capacity, input_size), np.float32)
-        self.actions = np.zeros(capacity, np.int64)
-        self.rewards = np.zeros(capacity, np.float32)
-        self.terminals = np.zeros(capacity, np.bool_)
-        self.durations = np.ones(capacity, np.float32)
+        n = input_size
+        # One row per experience, so that a batch is one gather: inputs, next inputs,
+        # action, reward, terminal (0/1), duration. The named fields are views.
+        self.rows = np.zeros((capacity, 2 * n + 4), np.float32)
+        self.inputs = self.rows[:, :n]
+        self.next_inputs = self.rows[:, n : 2 * n]
+        self.actions = self.rows[:, 2 * n]
+        self.rewards = self.rows[:, 2 * n + 1]
+        self.terminals = self.rows[:, 2 * n + 2]
+        self.durations = self.rows[:, 2 * n + 3]
+        self.durations[:] = 1.0
         self.next_masks = np.ones((capacity, n_actions), np.bool_)
+        self._n = n
         self.position = 0
         self.size = 0
         self.filled_count = 0  # how many times the memory has been filled completely
@@ -51,30 +59,60 @@ class ReplayMemory:
         if self.position == 0:
             self.filled_count += 1
 
-    def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, NDArray[Any]]:
+    def add_many(
+        self,
+        inputs: NDArray[np.float32],
+        actions: NDArray[np.int64],
+        rewards: NDArray[np.float32],
+        next_inputs: NDArray[np.float32],
+        terminals: NDArray[np.bool_],
+        durations: NDArray[np.float32],
+    ) -> None:
+        """Add ``len(actions)`` experiences at once (rows in order, as ``add`` would)."""
+        k = len(actions)
+        if k > self.capacity:
+            raise ValueError(f"{k} experiences do not fit a memory of {self.capacity}")
+        i = self.position
+        first = min(k, self.capacity - i)
+        for lo, hi, src in ((i, i + first, slice(0, first)), (0, k - first, slice(first, k))):
+            if hi <= lo:
+                continue
+            self.inputs[lo:hi] = inputs[src]
+            self.actions[lo:hi] = actions[src]
+            self.rewards[lo:hi] = rewards[src]
+            self.next_inputs[lo:hi] = next_inputs[src]
+            self.terminals[lo:hi] = terminals[src]
+            self.durations[lo:hi] = durations[src]
+        self.position = (i + k) % self.capacity
+        self.size = min(self.size + k, self.capacity)
+        self.added += k
+        self.filled_count += (i + k) // self.capacity
+
+    def sample(
+        self, batch_size: int, rng: np.random.Generator, masks: bool = True
+    ) -> dict[str, NDArray[Any]]:
+        """A batch drawn uniformly with replacement; ``masks=False`` leaves out the next
+        states' action masks (only the masked baseline needs them)."""
         index = rng.integers(0, self.size, size=batch_size)
-        return {
-            "inputs": self.inputs[index],
-            "actions": self.actions[index],
-            "rewards": self.rewards[index],
-            "next_inputs": self.next_inputs[index],
-            "terminals": self.terminals[index],
-            "durations": self.durations[index],
-            "next_masks": self.next_masks[index],
+        rows = self.rows.take(index, axis=0)
+        n = self._n
+        batch: dict[str, NDArray[Any]] = {
+            "inputs": rows[:, :n],
+            "actions": rows[:, 2 * n].astype(np.int64),
+            "rewards": rows[:, 2 * n + 1],
+            "next_inputs": rows[:, n : 2 * n],
+            "terminals": rows[:, 2 * n + 2] > 0.5,
+            "durations": rows[:, 2 * n + 3],
         }
+        if masks:
+            batch["next_masks"] = self.next_masks[index]
+        return batch
 
     def state_dict(self) -> dict[str, Any]:
         n = self.size
         return {
             "capacity": self.capacity,
-            "inputs": self.inputs[:n].copy() if n < self.capacity else self.inputs.copy(),
-            "next_inputs": self.next_inputs[:n].copy()
-            if n < self.capacity
-            else self.next_inputs.copy(),
-            "actions": self.actions[:n].copy(),
-            "rewards": self.rewards[:n].copy(),
-            "terminals": self.terminals[:n].copy(),
-            "durations": self.durations[:n].copy(),
+            "rows": self.rows[:n].copy(),
             "next_masks": self.next_masks[:n].copy(),
             "position": self.position,
             "size": self.size,
@@ -84,16 +122,13 @@ class ReplayMemory:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         n = state["size"]
-        for name in (
-            "inputs",
-            "next_inputs",
-            "actions",
-            "rewards",
-            "terminals",
-            "durations",
-            "next_masks",
-        ):
-            getattr(self, name)[:n] = state[name][:n]
+        if state["rows"].shape[1:] != self.rows.shape[1:] or n > self.capacity:
+            raise ValueError(
+                f"a memory of {n} rows of {state['rows'].shape[1:]} does not fit this one "
+                f"({self.capacity} rows of {self.rows.shape[1:]})"
+            )
+        self.rows[:n] = state["rows"][:n]
+        self.next_masks[:n] = state["next_masks"][:n]
         self.position, self.size = state["position"], n
         self.filled_count, self.added = state["filled_count"], state["added"]
 

@@ -18,7 +18,10 @@ def test_train_eval_compare(
     assert len((out / "metrics.jsonl").read_text().splitlines()) == 2
     assert eval_main([str(out), "--episodes", "2", "--hours", "0.2"]) == 0
     results = json.loads((out / "evaluation.json").read_text())
-    assert results["episodes"]["n"] == 2 and set(results["scenarios"]) == {
+    assert set(results["episodes"]) == {"agent", "greedy", "optimal-cycle", "thesis"}
+    assert all(e["n"] == 2 for e in results["episodes"].values())
+    assert set(results["paired"]) == {"greedy", "optimal-cycle"}
+    assert set(results["scenarios"]) == {
         "A fails",
         "B fails",
         "both fail",
@@ -68,3 +71,55 @@ def test_returns_count_actions_between_entries_into_a_machine_state() -> None:
     trace = ["e", "a", "b", "e", "e", "c"] * 4
     assert _returns(trace, 6, "e") == {"return_state": "e", "returns": [3, 3]}
     assert _returns(["x", "y"] * 10, 2, "e") == {"return_state": "x", "returns": [2]}
+
+
+def test_tabular_learner_trains_evaluates_and_resumes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "tabular"
+    args = ["--learner", "tabular", "--episodes", "3", "--out", str(out)]
+    assert train_main([*args[:-3], "2", "--out", str(out)]) == 0
+    assert train_main([*args, "--resume"]) == 0
+    whole = tmp_path / "whole"
+    assert train_main([*args[:-1], str(whole)]) == 0
+
+    def rows(run: Path) -> list[dict[str, object]]:
+        lines = (run / "metrics.jsonl").read_text().splitlines()
+        return [{k: v for k, v in json.loads(x).items() if k != "wall_seconds"} for x in lines]
+
+    assert rows(out) == rows(whole)
+    assert (out / "application_model.npz").exists()
+    assert eval_main([str(out), "--episodes", "2", "--hours", "0.1"]) == 0
+    results = json.loads((out / "evaluation.json").read_text())
+    assert results["learner"] == "tabular"
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--preset", "bogus"], "--preset 'bogus' is not one of the adjusted approach's"),
+        (["--approach", "basic", "--preset", "origRM1"], "not one of the basic approach's"),
+        (["--minutes", "0"], "--minutes must be a positive number"),
+        (["--minutes", "nan"], "--minutes must be a positive number"),
+        (["--episodes", "0"], "--episodes must be at least 1"),
+        (["--seed", "-1"], "--seed must be non-negative"),
+        (["--learner", "tabular", "--double-dqn"], "--double-dqn is for --learner dqn"),
+    ],
+)
+def test_train_refuses_bad_values(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        train_main([*argv, "--out", str(tmp_path / "run")])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+def test_fast_preset_selects_by_evaluation(tmp_path: Path) -> None:
+    out = tmp_path / "fast"
+    assert train_main(["--preset", "fast", "--episodes", "10", "--out", str(out)]) == 0
+    rows = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines()]
+    assert "review_throughput" in rows[-1] and "review_throughput" not in rows[0]
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["dqn"]["select"] == "evaluate" and settings["dqn"]["double_dqn"]

@@ -47,7 +47,7 @@ def test_scripted_policy_matches_the_hand_computed_cycle() -> None:
     cycle = thesis_cycle_seconds(config)
     assert cycle == pytest.approx(96.1)
     by_hand = 3 * 3600 / cycle  # 112.38 parts/h
-    simulated = run_episode(config, "thesis", 0).throughput_per_hour
+    simulated = run_episode(config, "thesis", 0).throughput
     # Arrivals (mean 22.5 s) rarely leave IN empty: within 1 % of the hand figure.
     assert simulated == pytest.approx(by_hand, rel=0.01)
     assert simulated <= by_hand
