@@ -2,8 +2,8 @@
 quickly"): each candidate trains the adjusted approach for a few minutes on a seed of its
 own, and its application model is scored on review episodes, never on validation ones.
 
-Run: ``python benchmarks/sweep_fast.py [--minutes 3] [--seed 10] [--out out/sweep-fast]``
-(two candidates at a time, one per core).
+Run: ``python benchmarks/sweep_fast.py [--sweep first|second] [--minutes 3] [--seed 10]
+[--out out/sweep-fast]`` (two candidates at a time, one per core).
 """
 
 from __future__ import annotations
@@ -18,11 +18,12 @@ from typing import Any
 
 from gantry.config import CellConfig
 from gantry.evaluation import play
-from gantry.experiments import LearnedPolicy, run_training
+from gantry.experiments import TABULAR, LearnedPolicy, run_training
 from rl.dqn import FAST
 from rl.seeds import episode_seeds
 
-CANDIDATES: dict[str, dict[str, Any]] = {
+#: The first sweep: the candidates around the starting point FAST.
+FIRST: dict[str, dict[str, Any]] = {
     "fast": {},
     "epsilon 60k actions": {"epsilon_decay_actions": 60_000},
     "epsilon 15k actions": {"epsilon_decay_actions": 15_000},
@@ -32,6 +33,16 @@ CANDIDATES: dict[str, dict[str, Any]] = {
     "huber loss": {"loss": "huber"},
     "no double DQN": {"double_dqn": False},
 }
+#: The second: selection on more review episodes, and the tabular learner's epsilon.
+SECOND: dict[str, dict[str, Any]] = {
+    "review 10 episodes": {"review_episodes": 10},
+    "review 20 episodes": {"review_episodes": 20},
+    "review 20 episodes every 25": {"review_episodes": 20, "select_every": 25},
+    "review 20, epsilon 60k": {"review_episodes": 20, "epsilon_decay_actions": 60_000},
+    "tabular, epsilon 500k": {"learner": "tabular", "epsilon_decay_actions": 500_000},
+    "tabular, epsilon 1M": {"learner": "tabular", "epsilon_decay_actions": 1_000_000},
+}
+SWEEPS = {"first": FIRST, "second": SECOND}
 #: Review episodes for scoring the sweep: the review stream, past those that training's
 #: own model selection plays.
 SCORE_EPISODES = (1000, 50)
@@ -42,12 +53,15 @@ def run(job: tuple[str, dict[str, Any], Path, float, int]) -> dict[str, Any]:
 
     torch.set_num_threads(1)
     name, change, out, minutes, seed = job
-    config = dataclasses.replace(FAST, **change, seed=seed, episodes=10**9)
+    change = dict(change)
+    learner = change.pop("learner", "dqn")
+    base = dataclasses.replace(FAST, **TABULAR) if learner == "tabular" else FAST
+    config = dataclasses.replace(base, **change, seed=seed, episodes=10**9)
     settings = {
         "approach": "adjusted",
         "preset": "fast",
         "crm": "thesis",
-        "learner": "dqn",
+        "learner": learner,
         "dqn": dataclasses.asdict(config),
     }
     out.mkdir(parents=True, exist_ok=False)
@@ -76,11 +90,12 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=10)
     parser.add_argument("--out", default="out/sweep-fast")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--sweep", choices=sorted(SWEEPS), default="first")
     args = parser.parse_args()
     root = Path(args.out)
     jobs = [
-        (name, change, root / name.replace(" ", "_"), args.minutes, args.seed)
-        for name, change in CANDIDATES.items()
+        (name, change, root / name.replace(" ", "_").replace(",", ""), args.minutes, args.seed)
+        for name, change in SWEEPS[args.sweep].items()
     ]
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         rows = pool.map(run, jobs, chunksize=1)

@@ -34,7 +34,7 @@ APPROACHES = ("adjusted", "original", "basic")
 #: (no replay memory to fill first) and the greedy policy is selected on review episodes.
 TABULAR: dict[str, Any] = {
     "alpha": 0.1,
-    "epsilon_decay_actions": 100_000,
+    "epsilon_decay_actions": 1_000_000,
     "select": "evaluate",
     "select_every": 10,
 }
