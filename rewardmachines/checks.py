@@ -111,6 +111,34 @@ class _Analysis:
             if not t.forwarding and t.target not in machine.terminal:
                 self.delta_u.add_edge(t.source, t.target)
         self.reachable = {machine.initial} | nx.descendants(self.graph, machine.initial)
+        self.runs = self._run_graph()
+
+    def _run_graph(self) -> nx.DiGraph[str]:
+        """Edges u -> w of one step of the run (Algorithm 4): δ_u, and where it enters F
+        the δ_f out of it on the same valuation, so terminal states are passed; an edge
+        into F only where no δ_f matches. Each edge keeps a valuation that takes it."""
+        m = self.machine
+        runs: nx.DiGraph[str] = nx.DiGraph()
+        runs.add_nodes_from(m.states)
+        forwards: dict[str, list[Transition]] = {u: [] for u in m.terminal}
+        for t in m.forwarding_transitions():
+            forwards[t.source].append(t)
+            sigma = self.representative[t]
+            if sigma is not None and not runs.has_edge(t.source, t.target):
+                runs.add_edge(t.source, t.target, valuation=sigma)
+        for t in m.delta_u_transitions():
+            if self.representative[t] is None:
+                continue
+            steps: list[tuple[str, Valuation | None]] = []
+            if t.target in m.terminal:
+                steps += [(f.target, self.overlap(t, f)) for f in forwards[t.target]]
+                steps.append((t.target, self.beside(t, forwards[t.target])))
+            else:
+                steps.append((t.target, self.representative[t]))
+            for target, sigma in steps:
+                if sigma is not None and not runs.has_edge(t.source, target):
+                    runs.add_edge(t.source, target, valuation=sigma)
+        return runs
 
     def _witness_of(self, t: Transition) -> Valuation | None:
         if self.space.tabulated:
@@ -121,6 +149,16 @@ class _Analysis:
         if self.space.tabulated:
             return self.space.witness_of_table(self.tables[a] & self.tables[b])
         return self.space.witness(sympy.And(a.guard, b.guard))
+
+    def beside(self, t: Transition, others: list[Transition]) -> Valuation | None:
+        """A valuation that takes ``t`` and none of ``others``."""
+        if self.space.tabulated:
+            covered = self.space.table(sympy.false)
+            for o in others:
+                covered = covered | self.tables[o]
+            return self.space.witness_of_table(self.tables[t] & ~covered)
+        guards: list[Guard] = [o.guard for o in others]
+        return self.space.witness(sympy.And(t.guard, sympy.Not(sympy.Or(*guards))))
 
     def uncovered(self, transitions: list[Transition]) -> Valuation | None:
         if self.space.tabulated:
@@ -221,11 +259,12 @@ def _cycle(a: _Analysis) -> CheckResult:
 
 
 def _possible(a: _Analysis, group: frozenset[str]) -> tuple[bool, str]:
-    """Whether ``group`` is exactly the inf-set of some run, and why not."""
+    """Whether ``group`` is exactly the inf-set of some run, and why not (steps of the
+    run pass terminal states: they never join an inf-set)."""
     outside = sorted(u for u in group if u not in a.reachable)
     if outside:
         return False, f"state {outside[0]!r} is not reachable"
-    sub = a.graph.subgraph(group)
+    sub = a.runs.subgraph(group)
     ordered = [u for u in a.machine.states if u in group]
     if len(ordered) == 1:
         u = ordered[0]
@@ -245,7 +284,7 @@ def _accepting_reachable(a: _Analysis) -> CheckResult:
     for u in m.non_terminal:
         if u not in a.reachable:
             continue
-        if not ({u} | nx.descendants(a.graph, u)) & targets:
+        if not ({u} | nx.descendants(a.runs, u)) & targets:
             return CheckResult(
                 "continuing: an 𝓕 set stays reachable",
                 FAIL,
@@ -372,10 +411,9 @@ def accepted_lasso(machine: RewardMachine, analysis: _Analysis | None = None) ->
     a = analysis or _Analysis(machine)
     transitions: dict[Hashable, dict[Hashable, set[Hashable]]] = {u: {} for u in machine.states}
     letters: set[Hashable] = set()
-    for t, sigma in a.representative.items():
-        if sigma is not None:
-            transitions[t.source].setdefault(sigma, set()).add(t.target)
-            letters.add(sigma)
+    for u, w, sigma in a.runs.edges(data="valuation"):
+        transitions[u].setdefault(sigma, set()).add(w)
+        letters.add(sigma)
     automaton = NondeterministicOmegaAutomaton(
         states=machine.states,
         alphabet=letters,

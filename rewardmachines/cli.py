@@ -8,7 +8,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from automata import AutomatonError, Lasso
+from automata import AutomatonError, Lasso, NondeterminismError
 from rewardmachines.checks import CheckReport, check
 from rewardmachines.errors import DSLError, RewardMachineError
 from rewardmachines.machine import RewardMachine
@@ -57,6 +57,18 @@ def decide_word(
         "accepted": False,
         "reason": "the run falls off the machine (no transition matches)",
     }
+    try:
+        return _decide(machine, word, base, falls_off)
+    except NondeterminismError as error:
+        return {**base, "run": None, "accepted": False, "reason": f"the run is not unique: {error}"}
+
+
+def _decide(
+    machine: RewardMachine,
+    word: tuple[frozenset[str], ...] | Lasso,
+    base: dict[str, object],
+    falls_off: dict[str, object],
+) -> dict[str, object]:
     if isinstance(word, Lasso):
         run = machine.lasso_run(word)
         if run is None:
@@ -73,14 +85,16 @@ def decide_word(
     finite = machine.run(word)
     if finite is None:
         return falls_off
-    accepted = finite.final in machine.terminal
+    accepted = finite.ends_in_terminal
     return {
         **base,
         "run": list(finite.states),
-        "passed_terminal": list(finite.passed),
+        "passed_terminal": [
+            {"state": u, "step": i} for u, i in zip(finite.passed, finite.passed_at, strict=True)
+        ],
         "return": sum(finite.rewards),
         "accepted": accepted,
-        "reason": "the run ends in F" if accepted else "the run does not end in F",
+        "reason": "the last step enters F" if accepted else "the last step does not enter F",
     }
 
 
@@ -107,8 +121,11 @@ def _print_text(report: CheckReport, decision: dict[str, object] | None) -> None
         print("inf-set: {" + ", ".join(decision["inf_set"]) + "}")  # type: ignore[arg-type]
     else:
         print("run: " + " -> ".join(run))  # type: ignore[arg-type]
-        if decision["passed_terminal"]:
-            print("passed terminal states: " + ", ".join(decision["passed_terminal"]))  # type: ignore[arg-type]
+        passed = decision["passed_terminal"]
+        assert isinstance(passed, list)
+        if passed:
+            events = ", ".join(f"{p['state']} (step {p['step']})" for p in passed)
+            print(f"passed terminal states: {events}")
         print(f"return: {decision['return']:g}")
     print(("accepted: " if decision["accepted"] else "rejected: ") + str(decision["reason"]))
 

@@ -103,7 +103,11 @@ def parse_formula(text: str, *, path: str = "<string>") -> Guard:
 def _parse_tree(
     text: str, path: str, start: str
 ) -> tuple[Tree[Token], Callable[[str, int | None, int | None], DSLError]]:
-    lines = text.splitlines()
+    # Lines as the parser counts them: split at "\n" only (str.splitlines also splits at
+    # \x0b, \x0c, \x1c-\x1e, \x85, \u2028 and \u2029, which would shift the excerpt).
+    lines = [line.removesuffix("\r") for line in text.split("\n")]
+    if lines and lines[-1] == "":
+        lines.pop()
 
     def located(message: str, line: int | None, column: int | None) -> DSLError:
         source = lines[line - 1] if line is not None and 0 < line <= len(lines) else None

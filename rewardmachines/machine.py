@@ -2,9 +2,11 @@
 
 A reward machine reads one valuation of the propositions P per step. Out of a
 non-terminal state, δ_u picks the transition whose guard holds and δ_r gives its reward;
-entering a terminal state of F is reported as terminal, and δ_f then forwards out of it
-with reward 0 (thesis 8.3, Algorithm 4). A finite word is accepted iff its run ends in
-F; an infinite word iff the set of states its run visits infinitely often is in 𝓕
+entering a terminal state of F is reported as terminal, and δ_f forwards out of it on the
+same step with reward 0 (thesis 8.3, Algorithm 4: the terminal state is passed, never
+stayed in). Every method follows this one run: ``step``, ``run``, ``accepts``, the
+Muller automaton and the checks. A finite word is accepted iff its last step enters F;
+an infinite word iff the set of states its run is in infinitely often is in 𝓕
 (thesis 8.2).
 """
 
@@ -85,15 +87,22 @@ class Step:
 
 @dataclass(frozen=True)
 class Run:
-    """The run on a finite word: the states visited and the terminal states passed."""
+    """The run on a finite word: the states the run is in (the initial state first), the
+    rewards, and the terminal states passed with the steps that passed them."""
 
     states: tuple[str, ...]
     rewards: tuple[float, ...]
     passed: tuple[str, ...] = field(default=())
+    passed_at: tuple[int, ...] = field(default=())
 
     @property
     def final(self) -> str:
         return self.states[-1]
+
+    @property
+    def ends_in_terminal(self) -> bool:
+        """Whether the last step entered F (passed it, or stayed in it)."""
+        return bool(self.passed_at) and self.passed_at[-1] == len(self.rewards)
 
 
 class RewardMachine:
@@ -276,6 +285,12 @@ class RewardMachine:
             if t.forwarding == forwarding and holds(t.guard, valuation)
         ]
         if len(matching) > 1:
+            if not holds(self.assume, valuation):
+                raise RewardMachineError(
+                    f"state {state!r}: the valuation {format_valuation(valuation)} breaks the "
+                    f"machine's assume ({to_text(self.assume)}), under which its guards are "
+                    f"disjoint; {matching[0].label()!r} and {matching[1].label()!r} both hold"
+                )
             raise NondeterminismError(
                 f"state {state!r}: guards {matching[0].label()!r} and {matching[1].label()!r} "
                 f"both hold for {format_valuation(valuation)}"
@@ -330,42 +345,81 @@ class RewardMachine:
             return Step(state, sigma, target, reward, terminal=True, passed=target)
         return Step(state, sigma, forwarded, reward, terminal=True, passed=target, forwarded=True)
 
-    def next_state(self, state: str, valuation: Valuation) -> tuple[str, float] | None:
-        """The combined δ (δ_u out of U \\ F, δ_f out of F, thesis 8.3) and its reward."""
+    def advance(self, state: str, valuation: Iterable[str]) -> Step | None:
+        """One step of the run on a word (Algorithm 4, σ⁺ = σ): out of U \\ F, δ_u reads
+        the letter and, where it enters F, δ_f forwards on the same letter, so that the
+        terminal state is passed (``Step.passed``), never stayed in; only a terminal
+        state without a matching δ_f keeps the run (``target`` is then that state). Out
+        of a terminal state (the initial state, or one the run stays in), δ_f reads the
+        letter, paying 0. ``None``: no transition matches, the run falls off."""
+        sigma = self.valuation(valuation)
         if state in self.terminal:
-            target = self.forward(state, valuation)
-            return None if target is None else (target, 0.0)
-        return self.delta(state, valuation)
+            target = self.forward(state, sigma)
+            return None if target is None else Step(state, sigma, target, 0.0, terminal=False)
+        if self.delta(state, sigma) is None:
+            return None
+        return self.step(state, sigma)
+
+    def next_state(self, state: str, valuation: Valuation) -> tuple[str, float] | None:
+        """The state the run is in after one letter, and the step's reward (:meth:`advance`)."""
+        taken = self.advance(state, valuation)
+        return None if taken is None else (taken.target, taken.reward)
 
     def run(self, word: Iterable[Iterable[str]]) -> Run | None:
-        """The run of the combined δ on a finite word, or ``None`` if it falls off."""
-        states, rewards, passed = [self.initial], [], []
+        """The run on a finite word (:meth:`advance` per letter), or ``None`` if it falls
+        off. ``states`` are the states the run is in; ``passed`` the terminal states it
+        passed or stayed in, at the steps ``passed_at`` (1 = the first letter)."""
+        states, rewards, passed, passed_at = [self.initial], [], [], []
         for letter in word:
-            taken = self.next_state(states[-1], self.valuation(letter))
+            taken = self.advance(states[-1], letter)
             if taken is None:
                 return None
-            states.append(taken[0])
-            rewards.append(taken[1])
-            if taken[0] in self.terminal:
-                passed.append(taken[0])
-        return Run(tuple(states), tuple(rewards), tuple(passed))
+            states.append(taken.target)
+            rewards.append(taken.reward)
+            if taken.terminal:
+                passed.append(taken.reached)
+                passed_at.append(len(rewards))
+        return Run(tuple(states), tuple(rewards), tuple(passed), tuple(passed_at))
 
     def lasso_run(self, word: Lasso) -> Lasso | None:
-        """The run on an infinite word (a lasso of valuations) as a lasso of states."""
-        letters = [frozenset(cast(Iterable[str], v)) for v in word.symbols()]
-        return self.to_muller_automaton(alphabet=letters).run(word)
+        """The run on an infinite word (a lasso of valuations) as a lasso of states (the
+        state before each letter, as :meth:`automata.DeterministicOmegaAutomaton.run`
+        gives it), or ``None`` when it falls off. Only the states the run visits need
+        be deterministic."""
+        states: list[str] = []
+        u = self.initial
+        for letter in word.prefix:
+            states.append(u)
+            taken = self.next_state(u, cast(Valuation, self.valuation(cast(Iterable[str], letter))))
+            if taken is None:
+                return None
+            u = taken[0]
+        cycle = [self.valuation(cast(Iterable[str], v)) for v in word.cycle]
+        first_seen: dict[str, int] = {}
+        while u not in first_seen:
+            first_seen[u] = len(states)
+            for sigma in cycle:
+                states.append(u)
+                taken = self.next_state(u, sigma)
+                if taken is None:
+                    return None
+                u = taken[0]
+        start = first_seen[u]
+        return Lasso(states[:start], states[start:])
 
     def inf_set(self, word: Lasso) -> frozenset[str] | None:
         run = self.lasso_run(word)
         return None if run is None else frozenset(str(u) for u in run.infinity_set())
 
     def accepts(self, word: Lasso | Iterable[Iterable[str]]) -> bool:
-        """Thesis 8.2: a finite word iff its run ends in F; a lasso iff inf(run) ∈ 𝓕."""
+        """Thesis 8.2 on the run of Algorithm 4: a finite word iff its last step enters
+        F; a lasso iff the inf-set of the states the run is in (terminal states are
+        passed, so never in it) is in 𝓕."""
         if isinstance(word, Lasso):
             inf = self.inf_set(word)
             return inf is not None and inf in self.accepting
         run = self.run(word)
-        return run is not None and run.final in self.terminal
+        return run is not None and run.ends_in_terminal
 
     # ------------------------------------------------------------------ conversions
     def to_muller_automaton(
@@ -395,14 +449,35 @@ class RewardMachine:
         )
 
     def to_dfa(self) -> DFA:
-        """The finite-word view: accepting iff the run ends in F (over 2^P ∩ assume)."""
-        automaton = self.to_muller_automaton()
+        """The finite-word view (over 2^P ∩ assume): accepting iff the last step entered
+        F. A state ``(w, f)`` is "in w, just forwarded out of terminal state f"."""
+        letters = frozenset(self.valuation_space().all())
+        table: dict[Hashable, dict[Hashable, Hashable]] = {}
+        final: set[Hashable] = set(self.terminal)
+        todo: list[Hashable] = [self.initial]
+        while todo:
+            q = todo.pop()
+            if q in table:
+                continue
+            u = q[0] if isinstance(q, tuple) else q
+            row: dict[Hashable, Hashable] = {}
+            for sigma in letters:
+                taken = self.advance(str(u), sigma)
+                if taken is None:
+                    continue
+                target: Hashable = taken.target
+                if taken.forwarded:
+                    target = (taken.target, taken.reached)
+                    final.add(target)
+                row[sigma] = target
+                todo.append(target)
+            table[q] = row
         return DFA(
-            states=self.states,
-            alphabet=automaton.alphabet,
-            transitions=automaton.transitions,
+            states=set(table),
+            alphabet=letters,
+            transitions=table,
             initial=self.initial,
-            final=self.terminal,
+            final=final & set(table),
         )
 
     def to_mealy(self) -> Mealy:

@@ -50,7 +50,7 @@ def to_graphviz(machine: RewardMachine, *, full_labels: bool = False) -> graphvi
     colour = {g: PALETTE[i % len(PALETTE)] for i, g in enumerate(groups)}
     for u in machine.states:
         member_colours = [colour[g] for g in groups if u in g]
-        attrs = {"label": _wrap(u)}
+        attrs = {"label": _escape(_wrap(u))}
         if u in machine.terminal:
             attrs["shape"] = "doublecircle"
         if len(member_colours) == 1:
@@ -62,7 +62,7 @@ def to_graphviz(machine: RewardMachine, *, full_labels: bool = False) -> graphvi
     graph.node("__start__", label="", shape="point", width="0.08")
     graph.edge("__start__", ids[machine.initial])
     for t in machine.transitions:
-        attrs = {"label": _edge_label(t, full_labels)}
+        attrs = {"label": _escape(_edge_label(t, full_labels))}
         if t.forwarding:
             attrs["style"] = "dashed"
         graph.edge(ids[t.source], ids[t.target], **attrs)
@@ -94,6 +94,11 @@ def _wrap(name: str, width: int = 18) -> str:
             current = f"{current} {word}".strip()
     lines.append(current)
     return "\n".join(lines)
+
+
+def _escape(label: str) -> str:
+    """A backslash in a name is itself: DOT would read ``\\N`` as the node's id."""
+    return label.replace("\\", "\\\\")
 
 
 def _html(text: str) -> str:

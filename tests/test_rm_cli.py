@@ -123,3 +123,20 @@ def test_render_unknown_format(tmp_path: Path, capsys: pytest.CaptureFixture[str
     code, _, err = run(rm_render, [RUNNING, "-o", str(tmp_path / "m.gif")], capsys)
     assert code == 2
     assert "unknown output format '.gif'" in err
+
+
+def test_a_word_is_decided_where_its_run_is_deterministic(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "overlap.rm"
+    path.write_text(
+        "propositions p, q\nstates a, b\ninitial a\naccept {a}\n"
+        "a -> a : p | q / 1\na -> b : !p & !q / 0\n"
+        "b -> a : p / 0\nb -> b : p | q / 0\nb -> a : else / 0\n"
+    )
+    code, out, _ = run(rm_check, [str(path), "--word", "({p,q})^w"], capsys)
+    assert code == 1  # the determinism check fails, and says where
+    assert "fail  determinism: state 'b'" in out
+    assert "accepted: inf-set is in 𝓕" in out  # the run never enters b
+    code, out, _ = run(rm_check, [str(path), "--word", "{} ({p})^w"], capsys)
+    assert code == 1 and "rejected: the run is not unique" in out

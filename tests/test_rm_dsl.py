@@ -170,3 +170,12 @@ def test_printer_refuses_unwritable_propositions() -> None:
     machine = RewardMachine(states=["s"], propositions=["has key"], initial="s", transitions=[])
     with pytest.raises(RewardMachineError, match="'has key' cannot be written"):
         to_dsl(machine)
+
+
+@pytest.mark.parametrize("separator", ["\x0b", "\x0c", "\x1c", "\x85", "\u2028", "\u2029"])
+def test_the_error_excerpt_is_the_line_the_parser_counts(separator: str) -> None:
+    text = f"# a comment{separator}with a separator\npropositions p\nstates s\ninitial s\n"
+    with pytest.raises(DSLError) as error:
+        parse(text + "s -> s : p & ) / 0\n")
+    assert error.value.line == 5
+    assert error.value.source_line == "s -> s : p & ) / 0"

@@ -89,9 +89,87 @@ def test_run_records_passed_terminal_states(running: RewardMachine) -> None:
         [{"filled_unprocessed"}, {"error", "filled_unprocessed"}, {"filled_unprocessed"}]
     )
     assert run is not None
-    assert run.states == (LE, LFU, "Error", LFU)
-    assert run.passed == ("Error",)
+    # Error is passed on the second step (δ_f forwards on the same letter), never stayed in.
+    assert run.states == (LE, LFU, LFU, LFU)
+    assert run.passed == ("Error",) and run.passed_at == (2,)
     assert run.rewards == (1.0, 0.0, 0.0)
+    assert not run.ends_in_terminal
+
+
+ISSUE_MACHINE = """
+propositions p, q, e
+states A, B, E
+initial A
+terminal E
+accept {A, B}
+A -> B : p & !e / 1
+A -> A : !p & !e / 0
+B -> A : q & !e / 2
+B -> B : !q & !e / 0
+A -> E : e / 0
+B -> E : e / -1
+E ~> A : !p
+E ~> B : p
+"""
+
+
+def test_one_run_semantics_for_step_run_accepts_and_words() -> None:
+    machine = parse(ISSUE_MACHINE)
+    word = [{"p"}, {"e"}, {"p"}, {"q"}]
+    run = machine.run(word)
+    assert run is not None
+    assert run.states == ("A", "B", "A", "B", "A") and sum(run.rewards) == 3
+    assert run.passed == ("E",) and run.passed_at == (2,)
+    u, total = "A", 0.0
+    for letter in word:
+        step = machine.step(u, letter)
+        u, total = step.target, total + step.reward
+    assert (u, total) == ("A", 3.0)
+    # A lasso that passes E infinitely often: E is never in the inf-set.
+    lasso = Lasso([frozenset({"p"})], [frozenset({"e", "q"}), frozenset({"p"}), frozenset({"q"})])
+    assert machine.inf_set(lasso) == {"A", "B"} and machine.accepts(lasso)
+    # A finite word is accepted iff its last step enters F.
+    assert machine.accepts([{"p"}, {"e"}]) and not machine.accepts([{"p"}, {"e"}, {"p"}])
+    assert machine.to_dfa().accepts([frozenset({"p"}), frozenset({"e"})])
+    assert not machine.to_dfa().accepts([frozenset({"p"}), frozenset({"e"}), frozenset({"p"})])
+
+
+@settings(max_examples=200, deadline=None)
+@given(machines(), st.data())
+def test_run_and_accepts_equal_repeated_steps(machine: RewardMachine, data: st.DataObject) -> None:
+    props = list(machine.propositions)
+    word = data.draw(st.lists(valuations(props), max_size=6))
+    try:
+        machine.to_muller_automaton(alphabet=all_valuations(props))
+        dfa = machine.to_dfa()
+    except NondeterminismError:
+        assume(False)  # a nondeterministic machine has no single run
+        return
+    run = machine.run(word)
+    u, states, rewards, passed = machine.initial, [machine.initial], [], []
+    for letter in word:
+        if u in machine.terminal:
+            target = machine.forward(u, letter)
+            if target is None:
+                assert run is None
+                return
+            u = target
+            rewards.append(0.0)
+        else:
+            if machine.delta(u, letter) is None:
+                assert run is None
+                return
+            step = machine.step(u, letter)
+            u = step.target
+            rewards.append(step.reward)
+            if step.terminal:
+                passed.append(step.reached)
+        states.append(u)
+    assert run is not None
+    assert (run.states, run.rewards, run.passed) == (tuple(states), tuple(rewards), tuple(passed))
+    assert machine.accepts(word) == (bool(word) and run.passed_at[-1:] == (len(word),))
+    if all(frozenset(v) in dfa.alphabet for v in word):  # the DFA's alphabet is assume's
+        assert dfa.accepts([frozenset(v) for v in word]) == machine.accepts(word)
 
 
 @settings(max_examples=150, deadline=None)
@@ -179,3 +257,13 @@ def test_guards_are_normalised() -> None:
     )
     assert machine.transitions[0].guard == sympy.Not(sympy.Equivalent(a, b))
     assert parse(machine.to_dsl()) == machine
+
+
+def test_a_valuation_that_breaks_assume_is_named_as_such() -> None:
+    machine = parse(
+        "propositions a, b\nstates s\ninitial s\nassume !(a & b)\n"
+        "s -> s : a / 1\ns -> s : b / 2\ns -> s : !a & !b / 0\n"
+    )
+    assert machine.delta("s", {"a"}) == ("s", 1.0)
+    with pytest.raises(RewardMachineError, match=r"\{a,b\} breaks the machine's assume"):
+        machine.delta("s", {"a", "b"})

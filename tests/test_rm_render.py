@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from rewardmachines import builtin
+from rewardmachines import builtin, parse
 from rewardmachines.render import render, to_graphviz
 
 needs_dot = pytest.mark.skipif(
@@ -42,3 +42,10 @@ def test_render_formats(tmp_path: Path, suffix: str) -> None:
 def test_jupyter_svg() -> None:
     svg = builtin("running-example")._repr_svg_()
     assert svg is not None and svg.lstrip().startswith("<?xml")
+
+
+def test_a_backslash_in_a_name_is_drawn_as_itself() -> None:
+    machine = parse('propositions p\nstates "back\\\\N"\ninitial "back\\\\N"\n"back\\\\N" -> "back\\\\N" : p / 0\n')
+    assert machine.states == ("back\\N",)
+    source = machine.to_graphviz().source
+    assert 'label="back\\\\N"' in source
