@@ -159,7 +159,15 @@ def _alphabet_encoding(
     def encode_symbol(symbol: Symbol) -> str:
         return _cube([bool(code[symbol] >> bit & 1) for bit in range(width)])
 
-    return [f"s{i}" for i in range(width)], encode_symbol, [str(s) for s in symbols]
+    return [f"s{i}" for i in range(width)], encode_symbol, [_symbol_text(s) for s in symbols]
+
+
+def _symbol_text(symbol: Symbol) -> str:
+    """A symbol's name in the file; a set's members sorted, so that the text does not
+    change with Python's hash seed."""
+    if isinstance(symbol, frozenset | set):
+        return "{" + ",".join(sorted(_symbol_text(x) for x in symbol)) + "}"
+    return str(symbol)
 
 
 def _cube(bits: Sequence[bool]) -> str:
@@ -293,6 +301,8 @@ def read_hoa(text: str) -> OmegaAutomaton:
     if not tokens:
         raise HOAError("empty input: expected 'HOA: v1'", line=1)
     parsed = _parse(tokens)
+    if not parsed.headers:
+        raise HOAError("expected 'HOA: v1' before --BODY--", line=tokens[0].line)
     headers: dict[str, list[list[_Token]]] = {}
     for key, values in parsed.headers:
         headers.setdefault(key, []).append(values)
@@ -331,6 +341,9 @@ def read_hoa(text: str) -> OmegaAutomaton:
     ]
     if len(starts) != len(headers.get("Start", [])):
         raise HOAError("Start: supports single states (no alternation)")
+    for values, q in zip(headers.get("Start", []), starts, strict=True):
+        if q >= n_states:
+            raise HOAError(f"Start: state {q} is out of range (States: {n_states})", line=values[0].line)
     marks_of = {label_of[i]: parsed.states.get(i, (None, frozenset()))[1] for i in all_ids}
     condition = _condition(headers, marks_of, [label_of[i] for i in all_ids])
 
@@ -460,9 +473,19 @@ def _aps(headers: dict[str, list[list[_Token]]]) -> list[str]:
     return names
 
 
+#: Reading enumerates the 2^AP valuations of the propositions.
+MAX_HOA_PROPOSITIONS = 16
+
+
 def _alphabet(
     headers: dict[str, list[list[_Token]]], aps: list[str]
 ) -> tuple[frozenset[Symbol], list[tuple[Symbol, tuple[bool, ...]]]]:
+    if len(aps) > MAX_HOA_PROPOSITIONS:
+        raise HOAError(
+            f"AP: {len(aps)} atomic propositions; reading enumerates their 2^{len(aps)} "
+            f"valuations, and at most {MAX_HOA_PROPOSITIONS} propositions are supported",
+            line=headers["AP"][0][0].line,
+        )
     valuations = list(itertools.product((False, True), repeat=len(aps)))
     if "omega-rm-alphabet" in headers:
         symbols = [_unquote(t) for t in headers["omega-rm-alphabet"][0]]
@@ -488,10 +511,14 @@ class _LabelParser:
     ):
         self.tokens, self.aliases, self.n_aps, self.line = tokens, aliases, n_aps, line
         self._cache: dict[tuple[bool, ...], bool] = {}
+        self._expanding: set[str] = set()
 
     def holds(self, bits: tuple[bool, ...]) -> bool:
         if bits not in self._cache:
-            value, rest = self._or(self.tokens, bits, 0)
+            try:
+                value, rest = self._or(self.tokens, bits, 0)
+            except RecursionError:
+                raise HOAError("a label is nested too deeply", line=self.line) from None
             if rest != len(self.tokens):
                 raise HOAError(f"unexpected {self.tokens[rest].text!r} in a label", line=self.line)
             self._cache[bits] = value
@@ -535,7 +562,13 @@ class _LabelParser:
         if tok.kind == "alias":
             if tok.text not in self.aliases:
                 raise HOAError(f"unknown alias {tok.text}", line=self.line)
-            value, _ = self._or(self.aliases[tok.text], bits, 0)
+            if tok.text in self._expanding:
+                raise HOAError(f"alias {tok.text} is defined through itself", line=self.line)
+            self._expanding.add(tok.text)
+            try:
+                value, _ = self._or(self.aliases[tok.text], bits, 0)
+            finally:
+                self._expanding.discard(tok.text)
             return value, i + 1
         raise HOAError(f"unexpected {tok.text!r} in a label", line=self.line)
 
@@ -583,6 +616,8 @@ def _named_condition(
         return CoBuchi(sets[0])
     if kind in ("Rabin", "Streett") and len(params) == 1 and params[0].isdigit():
         n = int(params[0])
+        if 2 * n > len(sets):
+            return None  # acc-name promises more sets than Acceptance declares
         pairs = [(sets[2 * i], sets[2 * i + 1]) for i in range(n)]
         if kind == "Rabin":
             expected = "|".join(f"(Fin({2 * i})&Inf({2 * i + 1}))" for i in range(n)) or "f"
