@@ -343,7 +343,9 @@ def read_hoa(text: str) -> OmegaAutomaton:
         raise HOAError("Start: supports single states (no alternation)")
     for values, q in zip(headers.get("Start", []), starts, strict=True):
         if q >= n_states:
-            raise HOAError(f"Start: state {q} is out of range (States: {n_states})", line=values[0].line)
+            raise HOAError(
+                f"Start: state {q} is out of range (States: {n_states})", line=values[0].line
+            )
     marks_of = {label_of[i]: parsed.states.get(i, (None, frozenset()))[1] for i in all_ids}
     condition = _condition(headers, marks_of, [label_of[i] for i in all_ids])
 

@@ -3,7 +3,7 @@ language, well-formedness checks and diagrams."""
 
 from rewardmachines.checks import CheckReport, CheckResult, check
 from rewardmachines.dsl import load, parse, parse_formula, to_dsl
-from rewardmachines.errors import DSLError, RewardMachineError
+from rewardmachines.errors import AssumeViolation, DSLError, RewardMachineError
 from rewardmachines.formulas import holds, simplified_label
 from rewardmachines.library import BUILTIN, builtin, builtin_path, two_gripper_machine
 from rewardmachines.machine import RewardMachine, Run, Step, Transition
@@ -12,6 +12,7 @@ from rewardmachines.words import format_valuation_word, parse_valuation_word
 
 __all__ = [
     "BUILTIN",
+    "AssumeViolation",
     "CheckReport",
     "CheckResult",
     "DSLError",

@@ -411,7 +411,8 @@ def accepted_lasso(machine: RewardMachine, analysis: _Analysis | None = None) ->
     a = analysis or _Analysis(machine)
     transitions: dict[Hashable, dict[Hashable, set[Hashable]]] = {u: {} for u in machine.states}
     letters: set[Hashable] = set()
-    for u, w, sigma in a.runs.edges(data="valuation"):
+    for u, w, data in a.runs.edges(data=True):
+        sigma: Hashable = data["valuation"]
         transitions[u].setdefault(sigma, set()).add(w)
         letters.add(sigma)
     automaton = NondeterministicOmegaAutomaton(

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
-from automata import AutomatonError
+from automata import AutomatonError, NondeterminismError
 
 
 class RewardMachineError(AutomatonError):
     """A reward machine is malformed, or an operation on it cannot be carried out."""
+
+
+class AssumeViolation(RewardMachineError, NondeterminismError):
+    """A valuation breaks the machine's ``assume`` formula, so that guards disjoint
+    under it both hold (also a :class:`NondeterminismError`: no single transition)."""
 
 
 class DSLError(RewardMachineError):

@@ -29,7 +29,7 @@ from automata import (
     NondeterminismError,
     write_hoa,
 )
-from rewardmachines.errors import RewardMachineError
+from rewardmachines.errors import AssumeViolation, RewardMachineError
 from rewardmachines.formulas import (
     MAX_TRUTH_TABLE_PROPOSITIONS,
     TRUE,
@@ -286,7 +286,7 @@ class RewardMachine:
         ]
         if len(matching) > 1:
             if not holds(self.assume, valuation):
-                raise RewardMachineError(
+                raise AssumeViolation(
                     f"state {state!r}: the valuation {format_valuation(valuation)} breaks the "
                     f"machine's assume ({to_text(self.assume)}), under which its guards are "
                     f"disjoint; {matching[0].label()!r} and {matching[1].label()!r} both hold"
@@ -390,7 +390,7 @@ class RewardMachine:
         u = self.initial
         for letter in word.prefix:
             states.append(u)
-            taken = self.next_state(u, cast(Valuation, self.valuation(cast(Iterable[str], letter))))
+            taken = self.next_state(u, self.valuation(cast(Iterable[str], letter)))
             if taken is None:
                 return None
             u = taken[0]

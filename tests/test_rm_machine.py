@@ -4,7 +4,14 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from automata import Lasso, NondeterminismError, read_hoa
-from rewardmachines import RewardMachine, RewardMachineError, Transition, builtin, parse
+from rewardmachines import (
+    AssumeViolation,
+    RewardMachine,
+    RewardMachineError,
+    Transition,
+    builtin,
+    parse,
+)
 from rewardmachines.formulas import valuations as all_valuations
 from tests.rm_strategies import machines, valuations
 
@@ -142,8 +149,8 @@ def test_run_and_accepts_equal_repeated_steps(machine: RewardMachine, data: st.D
     try:
         machine.to_muller_automaton(alphabet=all_valuations(props))
         dfa = machine.to_dfa()
-    except NondeterminismError:
-        assume(False)  # a nondeterministic machine has no single run
+    except (NondeterminismError, RewardMachineError):
+        assume(False)  # overlapping guards (outside assume, too): no single run
         return
     run = machine.run(word)
     u, states, rewards, passed = machine.initial, [machine.initial], [], []
@@ -184,8 +191,8 @@ def test_accepts_agrees_with_the_muller_automaton(
     )
     try:
         automaton = machine.to_muller_automaton(alphabet=all_valuations(props))
-    except NondeterminismError:
-        assume(False)  # a nondeterministic machine has no deterministic automaton
+    except (NondeterminismError, RewardMachineError):
+        assume(False)  # overlapping guards (outside assume, too): no deterministic automaton
         return
     assert machine.accepts(word) == automaton.accepts(word)
 
@@ -265,5 +272,5 @@ def test_a_valuation_that_breaks_assume_is_named_as_such() -> None:
         "s -> s : a / 1\ns -> s : b / 2\ns -> s : !a & !b / 0\n"
     )
     assert machine.delta("s", {"a"}) == ("s", 1.0)
-    with pytest.raises(RewardMachineError, match=r"\{a,b\} breaks the machine's assume"):
+    with pytest.raises(AssumeViolation, match=r"\{a,b\} breaks the machine's assume"):
         machine.delta("s", {"a", "b"})

@@ -45,7 +45,8 @@ def test_jupyter_svg() -> None:
 
 
 def test_a_backslash_in_a_name_is_drawn_as_itself() -> None:
-    machine = parse('propositions p\nstates "back\\\\N"\ninitial "back\\\\N"\n"back\\\\N" -> "back\\\\N" : p / 0\n')
+    name = '"back\\\\N"'
+    machine = parse(f"propositions p\nstates {name}\ninitial {name}\n{name} -> {name} : p / 0\n")
     assert machine.states == ("back\\N",)
     source = machine.to_graphviz().source
     assert 'label="back\\\\N"' in source
