@@ -12,6 +12,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from pickle import UnpicklingError
 from typing import Any
 
 import gymnasium as gym
@@ -30,6 +31,8 @@ from rl.dqn import PRESETS, TrainingDiverged, load_model
 from rl.seeds import episode_seed, episode_seeds
 
 APPROACHES = ("adjusted", "original", "basic")
+#: The files of a run folder: a folder holding any of them is never trained into anew.
+RUN_FILES = ("settings.json", "metrics.jsonl", "checkpoint.pt", "application_model.pt")
 #: What ``--learner tabular`` changes in the approach's preset: epsilon falls per action
 #: (no replay memory to fill first) and the greedy policy is selected on review episodes.
 TABULAR: dict[str, Any] = {
@@ -171,11 +174,22 @@ def train_main(argv: Sequence[str] | None = None) -> int:
             **{**saved["dqn"], "episodes": episodes if args.episodes else saved["dqn"]["episodes"]}
         )
     else:
-        if (out / "checkpoint.pt").exists():
-            parser.error(
-                f"{out} holds a run already; pass --resume to continue it or choose another --out"
+        if out.exists() and not out.is_dir():
+            parser.error(f"--out {out} is a file, not a folder")
+        held = [f for f in RUN_FILES if (out / f).exists()]
+        if held:
+            hint = (
+                "pass --resume to continue it"
+                if "checkpoint.pt" in held
+                else "it has no checkpoint to resume"
             )
-        out.mkdir(parents=True, exist_ok=True)
+            parser.error(
+                f"{out} holds a run already ({', '.join(held)}); {hint}, or choose another --out"
+            )
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            parser.error(f"--out {out}: {error.strerror}")
         (out / "settings.json").write_text(json.dumps(settings, indent=2))
     return run_training(out, settings, config, args.minutes, resume=args.resume)
 
@@ -203,15 +217,17 @@ def run_training(
         trainer.resume()
     deadline = time.monotonic() + minutes * 60 if minutes else None
     started = time.monotonic()
+    reviewed: list[float] = []
 
     def report(record: dict[str, Any]) -> None:
         if deadline is not None and time.monotonic() >= deadline:
             trainer.stop_requested = True
+        if "review_throughput" in record:
+            reviewed.append(record["review_throughput"])
         if every and (record["episode"] % every == 0 or trainer.stop_requested):
-            review = record.get("review_throughput")
             print(
                 f"episode {record['episode']:5d}  throughput {record['throughput']:6.1f}/h  "
-                + (f"review {review:6.1f}/h  " if review is not None else "")
+                + (f"review {reviewed[-1]:6.1f}/h (best {max(reviewed):.1f})  " if reviewed else "")
                 + f"epsilon {record['epsilon']:.3f}  experiences {record['experiences_total']:,}  "
                 f"{time.monotonic() - started:6.0f} s",
                 flush=True,
@@ -222,6 +238,9 @@ def run_training(
     except TrainingDiverged as error:
         print(f"error: {out}: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"\naborted: {out} keeps its last checkpoint", file=sys.stderr)
+        return 130
     if every:
         print(f"stopped after episode {trainer.episode}; application model and checkpoint in {out}")
     return 0
@@ -413,6 +432,20 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     model = "application_model.npz" if _learner(out) == "tabular" else "application_model.pt"
     if not (out / model).exists():
         print(f"error: {out}: no {model} (train with gantry-train first)", file=sys.stderr)
+        return 2
+    try:
+        LearnedPolicy(out)
+    except (
+        OSError,
+        ValueError,
+        KeyError,
+        TypeError,
+        RuntimeError,
+        EOFError,
+        UnpicklingError,
+    ) as error:
+        # torch.load and json raise these on truncated, empty or foreign files
+        print(f"error: {out}: cannot load the trained run: {error}", file=sys.stderr)
         return 2
     results = evaluate(out, args.episodes, args.hours)
     (out / "evaluation.json").write_text(json.dumps(results, indent=2))

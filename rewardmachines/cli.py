@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -196,8 +197,13 @@ def rm_render(argv: Sequence[str] | None = None) -> int:
 def _entry(function: object) -> None:
     try:
         code = function()  # type: ignore[operator]
+        sys.stdout.flush()
     except KeyboardInterrupt:
         code = 130
+    except BrokenPipeError:
+        # The reader closed the pipe (`rm-check --json m.rm | head -1`): stop quietly.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 1
     except RewardMachineError as error:  # pragma: no cover - defensive
         _report_error(error)
         code = EXIT_UNREADABLE

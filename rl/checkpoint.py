@@ -7,10 +7,10 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-import torch
-
 
 def save_atomic(state: dict[str, Any], path: str | Path) -> None:
+    import torch  # on first use: importing it takes seconds, and --help needs none of it
+
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=target.name + ".", suffix=".tmp", dir=target.parent)
@@ -27,5 +27,7 @@ def save_atomic(state: dict[str, Any], path: str | Path) -> None:
 
 
 def load(path: str | Path) -> dict[str, Any]:
+    import torch
+
     state: dict[str, Any] = torch.load(path, map_location="cpu", weights_only=False)
     return state

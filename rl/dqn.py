@@ -162,6 +162,9 @@ class Trainer:
         plays the greedy policy (default ``env``; its observations must match)."""
         self.env, self.config, self.out = env, config, Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
+        # A write killed halfway leaves its temporary file (the target stays whole).
+        for stale in self.out.glob("*.pt.*.tmp"):
+            stale.unlink()
         self.throughput = throughput or _default_throughput
         self.review_env = review_env or env
         self.rng = random.Random(config.seed)
@@ -486,21 +489,24 @@ class Trainer:
         episodes: int | None = None,
         on_episode: Callable[[dict[str, Any]], None] | None = None,
     ) -> None:
-        """Train until ``episodes`` in all (default: the config's); Ctrl-C stops after the
-        current episode with a checkpoint (a second Ctrl-C aborts at once)."""
+        """Train until ``episodes`` in all (default: the config's); Ctrl-C or SIGTERM
+        stops after the current episode with a checkpoint (a second one aborts at once,
+        as KeyboardInterrupt; the last checkpoint stays whole)."""
         goal = self.config.episodes if episodes is None else episodes
-        previous = signal.getsignal(signal.SIGINT)
+        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
         def request_stop(signum: int, frame: object) -> None:
             if self.stop_requested:
-                signal.signal(signal.SIGINT, previous)
+                for s, handler in previous.items():
+                    signal.signal(s, handler)
                 raise KeyboardInterrupt
             self.stop_requested = True
             print(
                 "\nstopping after this episode (Ctrl-C again to abort without saving)", flush=True
             )
 
-        signal.signal(signal.SIGINT, request_stop)
+        for s in previous:
+            signal.signal(s, request_stop)
         try:
             last_save = time.monotonic()
             with (self.out / "metrics.jsonl").open("a", encoding="utf-8") as log:
@@ -521,7 +527,8 @@ class Trainer:
                 self.save()
             self.write_memory_statistics("end")
         finally:
-            signal.signal(signal.SIGINT, previous)
+            for s, handler in previous.items():
+                signal.signal(s, handler)
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:

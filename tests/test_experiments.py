@@ -123,3 +123,41 @@ def test_fast_preset_selects_by_evaluation(tmp_path: Path) -> None:
     assert "review_throughput" in rows[-1] and "review_throughput" not in rows[0]
     settings = json.loads((out / "settings.json").read_text())
     assert settings["dqn"]["select"] == "evaluate" and settings["dqn"]["double_dqn"]
+
+
+def test_a_run_folder_is_never_trained_into_anew(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "metrics.jsonl").write_text('{"episode": 0}\n')  # killed before its first checkpoint
+    with pytest.raises(SystemExit):
+        train_main(["--episodes", "1", "--out", str(out)])
+    assert "it has no checkpoint to resume" in capsys.readouterr().err
+    assert (out / "metrics.jsonl").read_text() == '{"episode": 0}\n'
+    afile = tmp_path / "file"
+    afile.write_text("")
+    with pytest.raises(SystemExit):
+        train_main(["--episodes", "1", "--out", str(afile)])
+    assert "is a file, not a folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("content", [b"", b"garbage", b"PK\x03\x04truncated"])
+def test_eval_refuses_a_broken_model_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: bytes
+) -> None:
+    out = tmp_path / "run"
+    assert train_main(["--episodes", "1", "--out", str(out)]) == 0
+    (out / "application_model.pt").write_bytes(content)
+    assert eval_main([str(out), "--episodes", "2"]) == 2
+    assert "cannot load the trained run" in capsys.readouterr().err
+    (out / "settings.json").unlink()
+    assert eval_main([str(out), "--episodes", "2"]) == 2
+
+
+def test_stale_temporary_checkpoints_are_removed(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "checkpoint.pt.abc123.tmp").write_bytes(b"half a checkpoint")
+    assert train_main(["--episodes", "1", "--out", str(out)]) == 0
+    assert not list(out.glob("*.tmp"))
