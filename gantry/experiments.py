@@ -214,7 +214,19 @@ def run_training(
     kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
     trainer = kind(env, config, out, probes=probe_inputs(env), review_env=review_env)
     if resume:
-        trainer.resume()
+        try:
+            trainer.resume()
+        except (
+            OSError,
+            ValueError,
+            KeyError,
+            TypeError,
+            RuntimeError,
+            EOFError,
+            UnpicklingError,
+        ) as error:
+            print(f"error: {out}: cannot resume: {error}", file=sys.stderr)
+            return 2
     deadline = time.monotonic() + minutes * 60 if minutes else None
     started = time.monotonic()
     reviewed: list[float] = []

@@ -38,6 +38,10 @@ PRESETS: dict[str, tuple[str, ...]] = {
 }
 
 
+#: Checkpoints hold flat numpy parameters since the numpy train step (format 2).
+CHECKPOINT_FORMAT = 2
+
+
 class TrainingDiverged(RuntimeError):
     """The loss became NaN or infinite: the Q-values diverged."""
 
@@ -533,6 +537,7 @@ class Trainer:
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:
         return {
+            "format": CHECKPOINT_FORMAT,
             "config": dataclasses.asdict(self.config),
             **self.learner_state(),
             "epsilon": self.epsilon,
@@ -555,6 +560,12 @@ class Trainer:
     def resume(self) -> None:
         """Continue exactly where the last checkpoint stopped; later log lines are cut."""
         state = load(self.out / "checkpoint.pt")
+        if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError(
+                f"{self.out / 'checkpoint.pt'} is not a checkpoint of this version "
+                f"(format {CHECKPOINT_FORMAT}; checkpoints of the PyTorch train step cannot "
+                "be resumed)"
+            )
         self.load_learner_state(state)
         self.epsilon, self.episode = state["epsilon"], state["episode"]
         self.actions_total, self.review = state["actions_total"], list(state["review"])

@@ -161,3 +161,14 @@ def test_stale_temporary_checkpoints_are_removed(tmp_path: Path) -> None:
     (out / "checkpoint.pt.abc123.tmp").write_bytes(b"half a checkpoint")
     assert train_main(["--episodes", "1", "--out", str(out)]) == 0
     assert not list(out.glob("*.tmp"))
+
+
+@pytest.mark.parametrize("content", [b"", b"garbage"])
+def test_resume_refuses_a_broken_checkpoint(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: bytes
+) -> None:
+    out = tmp_path / "run"
+    assert train_main(["--episodes", "1", "--out", str(out)]) == 0
+    (out / "checkpoint.pt").write_bytes(content)
+    assert train_main(["--episodes", "2", "--out", str(out), "--resume"]) == 2
+    assert "cannot resume" in capsys.readouterr().err
