@@ -41,14 +41,43 @@ def triangular(values: Sequence[float], window: int = 250) -> NDArray[np.float64
     return np.convolve(padded, weights, mode="valid")[: len(values)]
 
 
+class RunError(ValueError):
+    """A run folder whose metrics cannot be read; the message names the file and line."""
+
+
 def read_runs(dirs: Sequence[str]) -> dict[str, list[dict[str, Any]]]:
+    """Each run's metrics by its folder name, or by the folder as given where two
+    runs share a name."""
+    names = [Path(d).name for d in dirs]
     runs = {}
-    for d in dirs:
-        path = Path(d) / "metrics.jsonl"
-        if not path.exists():
-            raise FileNotFoundError(f"{d}: no metrics.jsonl")
-        runs[Path(d).name] = [json.loads(line) for line in path.read_text().splitlines() if line]
+    for d, name in zip(dirs, names, strict=True):
+        label = d if names.count(name) > 1 else name
+        runs[label] = read_metrics(Path(d))
     return runs
+
+
+def read_metrics(run: Path) -> list[dict[str, Any]]:
+    path = run / "metrics.jsonl"
+    if not path.is_file():
+        raise RunError(f"{run}: no metrics.jsonl")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise RunError(f"{path}: not a text file") from None
+    rows = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line:
+            continue
+        try:
+            row = json.loads(line)
+        except ValueError:
+            raise RunError(f"{path}:{number}: not a JSON line (a truncated write?)") from None
+        if not isinstance(row, dict) or "episode" not in row or "throughput" not in row:
+            raise RunError(f"{path}:{number}: not an episode record")
+        rows.append(row)
+    if not rows:
+        raise RunError(f"{path}: no episodes")
+    return rows
 
 
 def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
@@ -181,16 +210,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         runs = read_runs(args.dirs)
-    except FileNotFoundError as error:
+    except (RunError, OSError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        print(f"error: --out {out} is a file, not a folder", file=sys.stderr)
+        return 2
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        print(f"error: --out {out}: {error.strerror}", file=sys.stderr)
+        return 2
     for path in plot(runs, out):
         print(f"wrote {path}")
-    for d in args.dirs:
+    for d, label in zip(args.dirs, runs, strict=True):
         tables = memory_tables(Path(d))
         if tables is not None:
-            path = out / f"memory_{_slug(Path(d).name)}.md"
+            path = out / f"memory_{_slug(label)}.md"
             path.write_text(tables, encoding="utf-8")
             print(f"wrote {path}")
     return 0

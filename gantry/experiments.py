@@ -31,6 +31,8 @@ from rl.dqn import PRESETS, TrainingDiverged, load_model
 from rl.seeds import episode_seed, episode_seeds
 
 APPROACHES = ("adjusted", "original", "basic")
+#: The options that define a run, which --resume takes from its settings.json.
+RUN_OPTIONS = ("--approach", "--preset", "--crm", "--seed", "--double-dqn", "--select", "--learner")
 #: The files of a run folder: a folder holding any of them is never trained into anew.
 RUN_FILES = ("settings.json", "metrics.jsonl", "checkpoint.pt", "application_model.pt")
 #: What ``--learner tabular`` changes in the approach's preset: epsilon falls per action
@@ -104,7 +106,7 @@ def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
 
 def train_main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="gantry-train", description="Train an approach on the cell."
+        prog="gantry-train", description="Train an approach on the cell.", allow_abbrev=False
     )
     parser.add_argument("--approach", choices=APPROACHES, default="adjusted")
     parser.add_argument(
@@ -132,8 +134,23 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         help="tabular: SMDP Q-learning on the cell's finite observations (adjusted only)",
     )
     parser.add_argument("--out", required=True)
-    parser.add_argument("--resume", action="store_true", help="continue from --out's checkpoint")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from --out's checkpoint, with its settings (a new --episodes or "
+        "--minutes may extend it)",
+    )
     args = parser.parse_args(argv)
+    given = [
+        o
+        for o in RUN_OPTIONS
+        if any(a == o or a.startswith(o + "=") for a in (sys.argv[1:] if argv is None else argv))
+    ]
+    if args.resume and given:
+        parser.error(
+            f"--resume continues the run as its settings.json says; {', '.join(given)} "
+            "cannot change it"
+        )
     if args.preset not in PRESETS[args.approach]:
         parser.error(
             f"--preset {args.preset!r} is not one of the {args.approach} approach's: "
@@ -168,11 +185,17 @@ def train_main(argv: Sequence[str] | None = None) -> int:
     if args.resume:
         if not (out / "checkpoint.pt").exists():
             parser.error(f"--resume: no checkpoint in {out}")
-        saved = json.loads((out / "settings.json").read_text())
-        settings = saved
-        config = DQNConfig(
-            **{**saved["dqn"], "episodes": episodes if args.episodes else saved["dqn"]["episodes"]}
-        )
+        try:
+            saved = json.loads((out / "settings.json").read_text())
+            settings = saved
+            config = DQNConfig(
+                **{
+                    **saved["dqn"],
+                    "episodes": episodes if args.episodes else saved["dqn"]["episodes"],
+                }
+            )
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            parser.error(f"--resume: {out / 'settings.json'} cannot be read: {error}")
     else:
         if out.exists() and not out.is_dir():
             parser.error(f"--out {out} is a file, not a folder")

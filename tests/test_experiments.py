@@ -79,7 +79,7 @@ def test_tabular_learner_trains_evaluates_and_resumes(
     out = tmp_path / "tabular"
     args = ["--learner", "tabular", "--episodes", "3", "--out", str(out)]
     assert train_main([*args[:-3], "2", "--out", str(out)]) == 0
-    assert train_main([*args, "--resume"]) == 0
+    assert train_main(["--episodes", "3", "--out", str(out), "--resume"]) == 0
     whole = tmp_path / "whole"
     assert train_main([*args[:-1], str(whole)]) == 0
 
@@ -172,3 +172,78 @@ def test_resume_refuses_a_broken_checkpoint(
     (out / "checkpoint.pt").write_bytes(content)
     assert train_main(["--episodes", "2", "--out", str(out), "--resume"]) == 2
     assert "cannot resume" in capsys.readouterr().err
+
+
+def test_resume_refuses_options_that_would_change_the_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert train_main(["--episodes", "1", "--out", str(out)]) == 0
+    for extra in (["--approach", "basic"], ["--seed=9"], ["--double-dqn"]):
+        with pytest.raises(SystemExit):
+            train_main(["--episodes", "2", "--out", str(out), "--resume", *extra])
+        assert "cannot change it" in capsys.readouterr().err
+    (out / "settings.json").write_text("{trunc")
+    with pytest.raises(SystemExit):
+        train_main(["--episodes", "2", "--out", str(out), "--resume"])
+    assert "settings.json cannot be read" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ('{"episode": 0, "throughput": 1.0}\n{"episode": 1, "thr', "2: not a JSON line"),
+        ("", "no episodes"),
+        ("\x00\x01", "not a JSON line"),
+        ("[1, 2]\n", "not an episode record"),
+    ],
+)
+def test_compare_refuses_broken_metrics(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: str, message: str
+) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.jsonl").write_text(content)
+    assert compare_main([str(run), "--out", str(tmp_path / "plots")]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_compare_keeps_runs_that_share_a_name(tmp_path: Path) -> None:
+    from gantry.compare import read_runs
+
+    for seed in ("s1", "s2"):
+        run = tmp_path / seed / "a1"
+        run.mkdir(parents=True)
+        (run / "metrics.jsonl").write_text(f'{{"episode": 0, "throughput": {len(seed)}}}\n')
+    runs = read_runs([str(tmp_path / "s1" / "a1"), str(tmp_path / "s2" / "a1")])
+    assert len(runs) == 2 and all(label.endswith("a1") for label in runs)
+
+
+def test_sigterm_stops_training_with_a_checkpoint(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    program = (
+        "import sys; from gantry.experiments import train_main; "
+        f"sys.exit(train_main(['--episodes', '100000', '--out', {str(out)!r}]))"
+    )
+    process = subprocess.Popen(
+        [sys.executable, "-c", program], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    metrics = out / "metrics.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (
+        not metrics.exists() or len(metrics.read_text().splitlines()) < 2
+    ):
+        time.sleep(0.1)
+    process.send_signal(signal.SIGTERM)
+    stdout, stderr = process.communicate(timeout=120)
+    assert process.returncode == 0, stderr
+    assert "stopping after this episode" in stdout and "Traceback" not in stderr
+    episodes = len(metrics.read_text().splitlines())
+    assert (out / "checkpoint.pt").exists() and episodes >= 2
+    assert train_main(["--episodes", str(episodes + 1), "--out", str(out), "--resume"]) == 0
+    assert len(metrics.read_text().splitlines()) == episodes + 1
