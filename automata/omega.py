@@ -19,7 +19,7 @@ from automata._base import (
 from automata._cycles import find_accepting_cycle, reachable
 from automata.acceptance import Condition, Muller, Parity
 from automata.errors import ConversionError, InvalidConditionError, InvalidStateError
-from automata.words import Lasso
+from automata.words import Lasso, run_lasso
 
 State = Hashable
 Symbol = Hashable
@@ -188,24 +188,7 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
         """The run on ``word`` as a lasso of states (state before each symbol), or
         ``None`` when a transition is missing."""
         require_lasso(self.alphabet, word.prefix, word.cycle)
-        states: list[State] = []
-        q: State | None = self.initial
-        for a in word.prefix:
-            states.append(q)
-            q = self.step(q, a)
-            if q is None:
-                return None
-        first_seen: dict[State, int] = {}
-        cycle = word.cycle
-        while q not in first_seen:
-            first_seen[q] = len(states)
-            for a in cycle:
-                states.append(q)
-                q = self.step(q, a)
-                if q is None:
-                    return None
-        loop_start = first_seen[q]
-        return Lasso(states[:loop_start], states[loop_start:])
+        return run_lasso(self.initial, self.step, word)
 
     def inf_set(self, word: Lasso) -> frozenset[State] | None:
         """The states the run on ``word`` visits infinitely often (``None``: no run)."""

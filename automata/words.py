@@ -165,3 +165,28 @@ def parse_lasso(text: str) -> Lasso:
 def _token_columns(text: str) -> Iterator[tuple[int, str]]:
     for match in re.finditer(r"\S+", text):
         yield match.start() + 1, match.group()
+
+
+def run_lasso(
+    initial: Hashable, step: Callable[[Hashable, Symbol], Hashable | None], word: Lasso
+) -> Lasso | None:
+    """The run of a deterministic ``step`` on ``word`` as a lasso of states (the state
+    before each symbol), or ``None`` where ``step`` gives no next state. Only the states
+    the run visits are stepped from."""
+    states: list[Hashable] = []
+    q: Hashable | None = initial
+    for a in word.prefix:
+        states.append(q)
+        q = step(q, a)
+        if q is None:
+            return None
+    first_seen: dict[Hashable, int] = {}
+    while q not in first_seen:
+        first_seen[q] = len(states)
+        for a in word.cycle:
+            states.append(q)
+            q = step(q, a)
+            if q is None:
+                return None
+    start = first_seen[q]
+    return Lasso(states[:start], states[start:])

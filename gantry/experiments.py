@@ -31,6 +31,8 @@ from rl.dqn import PRESETS, TrainingDiverged, load_model
 from rl.seeds import episode_seed, episode_seeds
 
 APPROACHES = ("adjusted", "original", "basic")
+#: What torch.load, pickle and json raise on a truncated, empty or foreign file.
+UNREADABLE = (OSError, ValueError, KeyError, TypeError, RuntimeError, EOFError, UnpicklingError)
 #: The options that define a run, which --resume takes from its settings.json.
 RUN_OPTIONS = ("--approach", "--preset", "--crm", "--seed", "--double-dqn", "--select", "--learner")
 #: The files of a run folder: a folder holding any of them is never trained into anew.
@@ -239,15 +241,7 @@ def run_training(
     if resume:
         try:
             trainer.resume()
-        except (
-            OSError,
-            ValueError,
-            KeyError,
-            TypeError,
-            RuntimeError,
-            EOFError,
-            UnpicklingError,
-        ) as error:
+        except UNREADABLE as error:
             print(f"error: {out}: cannot resume: {error}", file=sys.stderr)
             return 2
     deadline = time.monotonic() + minutes * 60 if minutes else None
@@ -329,9 +323,15 @@ class LearnedPolicy:
 BASELINES = ("greedy", "optimal-cycle", "thesis")
 
 
-def evaluate(out: Path, episodes: int = 100, long_hours: float = 10.0) -> dict[str, Any]:
-    """The agent and the baselines on the same validation episodes and long runs."""
-    agent = LearnedPolicy(out)
+def evaluate(
+    out: Path,
+    episodes: int = 100,
+    long_hours: float = 10.0,
+    agent: LearnedPolicy | None = None,
+) -> dict[str, Any]:
+    """The agent (default: the run's, loaded from ``out``) and the baselines on the same
+    validation episodes and long runs."""
+    agent = agent or LearnedPolicy(out)
     policies: dict[str, EvalPolicy] = {"agent": agent}
     policies.update({name: Baseline(name) for name in BASELINES})
     results: dict[str, Any] = {"approach": agent.approach, "learner": agent.learner}
@@ -469,20 +469,11 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {out}: no {model} (train with gantry-train first)", file=sys.stderr)
         return 2
     try:
-        LearnedPolicy(out)
-    except (
-        OSError,
-        ValueError,
-        KeyError,
-        TypeError,
-        RuntimeError,
-        EOFError,
-        UnpicklingError,
-    ) as error:
-        # torch.load and json raise these on truncated, empty or foreign files
+        agent = LearnedPolicy(out)
+    except UNREADABLE as error:
         print(f"error: {out}: cannot load the trained run: {error}", file=sys.stderr)
         return 2
-    results = evaluate(out, args.episodes, args.hours)
+    results = evaluate(out, args.episodes, args.hours, agent)
     (out / "evaluation.json").write_text(json.dumps(results, indent=2))
     print(report_text(out, results))
     return 0

@@ -29,6 +29,7 @@ from automata import (
     NondeterminismError,
     write_hoa,
 )
+from automata.words import run_lasso
 from rewardmachines.errors import AssumeViolation, RewardMachineError
 from rewardmachines.formulas import (
     MAX_TRUTH_TABLE_PROPOSITIONS,
@@ -386,26 +387,12 @@ class RewardMachine:
         state before each letter, as :meth:`automata.DeterministicOmegaAutomaton.run`
         gives it), or ``None`` when it falls off. Only the states the run visits need
         be deterministic."""
-        states: list[str] = []
-        u = self.initial
-        for letter in word.prefix:
-            states.append(u)
-            taken = self.next_state(u, self.valuation(cast(Iterable[str], letter)))
-            if taken is None:
-                return None
-            u = taken[0]
-        cycle = [self.valuation(cast(Iterable[str], v)) for v in word.cycle]
-        first_seen: dict[str, int] = {}
-        while u not in first_seen:
-            first_seen[u] = len(states)
-            for sigma in cycle:
-                states.append(u)
-                taken = self.next_state(u, sigma)
-                if taken is None:
-                    return None
-                u = taken[0]
-        start = first_seen[u]
-        return Lasso(states[:start], states[start:])
+
+        def step(u: Hashable, letter: Hashable) -> Hashable | None:
+            taken = self.next_state(str(u), self.valuation(cast(Iterable[str], letter)))
+            return None if taken is None else taken[0]
+
+        return run_lasso(self.initial, step, word)
 
     def inf_set(self, word: Lasso) -> frozenset[str] | None:
         run = self.lasso_run(word)

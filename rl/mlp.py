@@ -63,13 +63,19 @@ class MLP:
     def load(self, other: MLP) -> None:
         self.flat[:] = other.flat
 
-    def forward(self, x: Array) -> Array:
+    def forward(self, x: Array, activations: list[Array] | None = None) -> Array:
+        """The outputs; ``activations``, if given, receives the input and every layer's
+        output (what the backward pass needs)."""
         h = np.asarray(x, np.float32)
+        if activations is not None:
+            activations.append(h)
         for w, b, relu in zip(self.weights, self.biases, self.layout.relu, strict=True):
             h = h @ w.T
             h += b
             if relu:
                 np.maximum(h, 0.0, out=h)
+            if activations is not None:
+                activations.append(h)
         return h
 
     def state_dict(self) -> dict[str, Array]:
@@ -170,14 +176,8 @@ class Gradients:
     ) -> float:
         """Mean loss between Q(inputs, actions) and ``target``; fills :attr:`flat`."""
         n = len(actions)
-        activations = [np.asarray(inputs, np.float32)]
-        h = activations[0]
-        for w, b, relu in zip(net.weights, net.biases, self.layout.relu, strict=True):
-            h = h @ w.T
-            h += b
-            if relu:
-                np.maximum(h, 0.0, out=h)
-            activations.append(h)
+        activations: list[Array] = []
+        h = net.forward(inputs, activations)
         rows = np.arange(n)
         diff = h[rows, actions] - target
         g = np.zeros_like(h)
