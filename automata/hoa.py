@@ -1,4 +1,7 @@
-"""Read and write the Hanoi Omega-Automata format (HOA v1), state-based acceptance.
+"""Read and write the Hanoi Omega-Automata format (HOA v1).
+
+Writing uses state-based acceptance and explicit labels; reading also takes
+transition-based acceptance, implicit labels and state labels (see :func:`read_hoa`).
 
 Alphabets: an alphabet of frozensets of proposition names that is the whole power set
 2^AP is written with those propositions as HOA's ``AP``. Any other alphabet is encoded
@@ -283,19 +286,41 @@ def _unquote(token: _Token) -> str:
 
 
 @dataclass
+class _StateDecl:
+    name: str | None
+    label: list[_Token] | None
+    marks: frozenset[int]
+    line: int
+
+
+@dataclass
+class _Edge:
+    source: int
+    label: list[_Token] | None
+    target: int
+    marks: frozenset[int]
+    line: int
+
+
+@dataclass
 class _Parsed:
     headers: list[tuple[str, list[_Token]]] = field(default_factory=list)
-    states: dict[int, tuple[str | None, frozenset[int]]] = field(default_factory=dict)
-    edges: list[tuple[int, list[_Token], int, int]] = field(default_factory=list)
+    states: dict[int, _StateDecl] = field(default_factory=dict)
+    edges: list[_Edge] = field(default_factory=list)
 
 
 def read_hoa(text: str) -> OmegaAutomaton:
-    """Parse HOA v1 text (one automaton, state-based acceptance, explicit labels).
+    """Parse HOA v1 text: one automaton, explicit, implicit or state labels, state- or
+    transition-based acceptance.
 
     The result is a :class:`DeterministicOmegaAutomaton` when the automaton has one
     start state, no choice on any symbol and the ``deterministic`` property; otherwise
     a :class:`NondeterministicOmegaAutomaton`. States are the HOA state names when every
-    state is named, else the state numbers.
+    state is named, else the state numbers. Acceptance marks on transitions (HOA's own
+    semantics; a state's marks belong to its outgoing transitions) are kept on states
+    when every state's outgoing transitions carry the same marks; otherwise each state
+    ``q`` becomes pairs ``(q, marks)``, the marks of the transition it was entered by
+    (``()`` for a start state), reachable pairs only, with the same language.
     """
     tokens = _tokenize(text)
     if not tokens:
@@ -314,64 +339,184 @@ def read_hoa(text: str) -> OmegaAutomaton:
     aps = _aps(headers)
     aliases = {values[0].text: values[1:] for values in headers.get("Alias", []) if values}
     alphabet, valuation_of = _alphabet(headers, aps)
+    starts = _starts(headers)
     state_ids = sorted(
-        set(parsed.states) | {e[0] for e in parsed.edges} | {e[2] for e in parsed.edges}
+        set(parsed.states)
+        | {e.source for e in parsed.edges}
+        | {e.target for e in parsed.edges}
+        | {q for q, _ in starts}
     )
+    declared = n_states is not None
     if n_states is None:
-        n_states = len(state_ids)
-    for q in state_ids:
-        if q >= n_states:
-            raise HOAError(f"state {q} is out of range (States: {n_states})")
+        n_states = state_ids[-1] + 1 if state_ids else 0
+
+    def out_of_range(q: int) -> str | None:
+        if declared and q >= n_states:
+            return f"state {q} is out of range (States: {n_states})"
+        if not declared and q not in parsed.states:
+            return f"state {q} is out of range (no States: header and no State: {q})"
+        return None
+
+    for e in parsed.edges:
+        if (problem := out_of_range(e.target)) is not None:
+            raise HOAError(problem, line=e.line)
+    for q, decl in parsed.states.items():
+        if (problem := out_of_range(q)) is not None:
+            raise HOAError(problem, line=decl.line)
+    for q, line in starts:
+        if (problem := out_of_range(q)) is not None:
+            raise HOAError("Start: " + problem, line=line)
     all_ids = list(range(n_states))
-    names = [parsed.states.get(i, (None, frozenset()))[0] for i in all_ids]
+    names = [parsed.states[i].name if i in parsed.states else None for i in all_ids]
     if all(n is not None for n in names) and len(set(names)) == len(names):
         label_of: dict[int, State] = {i: names[i] for i in all_ids}
     else:
         label_of = {i: i for i in all_ids}
 
-    transitions: dict[State, dict[Symbol, set[State]]] = {label_of[i]: {} for i in all_ids}
-    for source, label_tokens, target, line in parsed.edges:
-        expression = _LabelParser(label_tokens, aliases, len(aps), line)
-        for symbol, bits in valuation_of:
-            if expression.holds(bits):
-                transitions[label_of[source]].setdefault(symbol, set()).add(label_of[target])
+    n_sets = _acceptance_sets(headers)
+    edges = _labelled_edges(parsed, aliases, len(aps), valuation_of, n_sets)
+    out_marks: dict[int, set[frozenset[int]]] = {}
+    for source, _symbols, _target, marks in edges:
+        out_marks.setdefault(source, set()).add(marks)
+    state_based = all(len(m) == 1 for m in out_marks.values())
 
-    starts = [
-        int(v[0].text) for v in headers.get("Start", []) if len(v) == 1 and v[0].kind == "int"
-    ]
-    if len(starts) != len(headers.get("Start", [])):
-        raise HOAError("Start: supports single states (no alternation)")
-    for values, q in zip(headers.get("Start", []), starts, strict=True):
-        if q >= n_states:
-            raise HOAError(
-                f"Start: state {q} is out of range (States: {n_states})", line=values[0].line
+    states: list[State]
+    marks_of: dict[State, frozenset[int]]
+    transitions: dict[State, dict[Symbol, set[State]]]
+    if state_based:
+        states = [label_of[i] for i in all_ids]
+        marks_of = {}
+        for i in all_ids:
+            own = out_marks.get(i)
+            entry = parsed.states.get(i)
+            marks_of[label_of[i]] = (
+                next(iter(own)) if own else (entry.marks if entry is not None else frozenset())
             )
-    marks_of = {label_of[i]: parsed.states.get(i, (None, frozenset()))[1] for i in all_ids}
-    condition = _condition(headers, marks_of, [label_of[i] for i in all_ids])
+        transitions = {q: {} for q in states}
+        for source, symbols, target, _marks in edges:
+            row = transitions[label_of[source]]
+            for symbol in symbols:
+                row.setdefault(symbol, set()).add(label_of[target])
+        initial = [label_of[q] for q, _ in starts]
+    else:
+        by_source: dict[int, list[tuple[list[Symbol], int, frozenset[int]]]] = {}
+        for source, symbols, target, marks in edges:
+            by_source.setdefault(source, []).append((symbols, target, marks))
+        pair_of = {
+            (i, m): (label_of[i], tuple(sorted(m)))
+            for i, m in {(e[2], e[3]) for e in edges} | {(q, frozenset()) for q, _ in starts}
+        }
+        initial = [pair_of[(q, frozenset())] for q, _ in starts]
+        transitions = {}
+        todo = [(q, frozenset[int]()) for q, _ in starts]
+        while todo:
+            q, m = todo.pop()
+            here = pair_of[(q, m)]
+            if here in transitions:
+                continue
+            row = transitions[here] = {}
+            for symbols, target, marks in by_source.get(q, []):
+                there = pair_of[(target, marks)]
+                for symbol in symbols:
+                    row.setdefault(symbol, set()).add(there)
+                if there not in transitions:
+                    todo.append((target, marks))
+        states = list(transitions)
+        marks_of = {pair: frozenset(pair[1]) for pair in states}  # type: ignore[index]
+    condition = _condition(headers, marks_of, states, n_sets)
 
     properties = {t.text for values in headers.get("properties", []) for t in values}
     deterministic = (
         "deterministic" in properties
-        and len(starts) == 1
+        and len(initial) == 1
         and all(len(t) <= 1 for row in transitions.values() for t in row.values())
     )
     if deterministic:
         return DeterministicOmegaAutomaton(
-            states=label_of.values(),
+            states=states,
             alphabet=alphabet,
             transitions={
                 q: {a: next(iter(t)) for a, t in row.items()} for q, row in transitions.items()
             },
-            initial=label_of[starts[0]],
+            initial=initial[0],
             condition=condition,
         )
     return NondeterministicOmegaAutomaton(
-        states=label_of.values(),
+        states=states,
         alphabet=alphabet,
         transitions=transitions,
-        initial=[label_of[s] for s in starts],
+        initial=initial,
         condition=condition,
     )
+
+
+def _starts(headers: dict[str, list[list[_Token]]]) -> list[tuple[int, int]]:
+    starts: list[tuple[int, int]] = []
+    for values in headers.get("Start", []):
+        if len(values) != 1 or values[0].kind != "int":
+            line = values[0].line if values else None
+            raise HOAError("Start: supports single states (no alternation)", line=line)
+        starts.append((int(values[0].text), values[0].line))
+    return starts
+
+
+def _labelled_edges(
+    parsed: _Parsed,
+    aliases: dict[str, list[_Token]],
+    n_aps: int,
+    valuation_of: list[tuple[Symbol, tuple[bool, ...]]],
+    n_sets: int,
+) -> list[tuple[int, list[Symbol], int, frozenset[int]]]:
+    """Each edge as (source, the symbols it reads, target, its marks with its state's)."""
+    per_state: dict[int, list[_Edge]] = {}
+    for e in parsed.edges:
+        per_state.setdefault(e.source, []).append(e)
+    for q, decl in parsed.states.items():
+        for i in decl.marks:
+            if i >= n_sets:
+                raise HOAError(
+                    f"state {q} has mark {i}, but Acceptance declares {n_sets} sets",
+                    line=decl.line,
+                )
+    code_of = {bits: sum(b << j for j, b in enumerate(bits)) for _s, bits in valuation_of}
+    result: list[tuple[int, list[Symbol], int, frozenset[int]]] = []
+    for q, state_edges in per_state.items():
+        decl = parsed.states[q]
+        labelled = [e.label is not None for e in state_edges]
+        if decl.label is not None and any(labelled):
+            raise HOAError(
+                f"state {q} has a label, so its edges must not have labels",
+                line=next(e.line for e in state_edges if e.label is not None),
+            )
+        implicit = decl.label is None and not any(labelled)
+        if decl.label is None and any(labelled) and not all(labelled):
+            raise HOAError(
+                f"state {q} mixes edges with and without labels",
+                line=next(e.line for e in state_edges if e.label is None),
+            )
+        if implicit and len(state_edges) != 2**n_aps:
+            raise HOAError(
+                f"state {q} has {len(state_edges)} edges without labels; implicit labels "
+                f"need exactly 2^{n_aps} = {2**n_aps}, one per valuation",
+                line=state_edges[0].line,
+            )
+        state_label = (
+            _LabelParser(decl.label, aliases, n_aps, decl.line) if decl.label is not None else None
+        )
+        for index, e in enumerate(state_edges):
+            for i in e.marks:
+                if i >= n_sets:
+                    raise HOAError(
+                        f"an edge has mark {i}, but Acceptance declares {n_sets} sets",
+                        line=e.line,
+                    )
+            if implicit:
+                symbols = [s for s, bits in valuation_of if code_of[bits] == index]
+            else:
+                expression = state_label or _LabelParser(e.label or [], aliases, n_aps, e.line)
+                symbols = [s for s, bits in valuation_of if expression.holds(bits)]
+            result.append((q, symbols, e.target, decl.marks | e.marks))
+    return result
 
 
 def _parse(tokens: list[_Token]) -> _Parsed:
@@ -398,6 +543,9 @@ def _parse(tokens: list[_Token]) -> _Parsed:
             raise HOAError("the automaton was aborted (--ABORT--)", line=tok.line)
         if tok.kind == "header" and tok.text == "State:":
             i += 1
+            state_label = None
+            if i < len(tokens) and tokens[i].text == "[":
+                state_label, i = _label(tokens, i)
             if i >= len(tokens) or tokens[i].kind != "int":
                 raise HOAError("State: needs a state number", line=tok.line)
             current = int(tokens[i].text)
@@ -409,18 +557,15 @@ def _parse(tokens: list[_Token]) -> _Parsed:
                 name = _unquote(tokens[i])
                 i += 1
             marks, i = _marks(tokens, i)
-            parsed.states[current] = (name, marks)
+            parsed.states[current] = _StateDecl(name, state_label, marks, tok.line)
             continue
-        if tok.text == "[":
+        if tok.text == "[" or tok.kind == "int":
             if current is None:
                 raise HOAError("an edge before the first State:", line=tok.line)
-            j = i + 1
-            while j < len(tokens) and tokens[j].text != "]":
-                j += 1
-            if j >= len(tokens):
-                raise HOAError("unterminated label '['", line=tok.line)
-            label = tokens[i + 1 : j]
-            j += 1
+            label = None
+            j = i
+            if tok.text == "[":
+                label, j = _label(tokens, i)
             if j >= len(tokens) or tokens[j].kind != "int":
                 raise HOAError("an edge needs a target state number", line=tok.line)
             target = int(tokens[j].text)
@@ -428,15 +573,21 @@ def _parse(tokens: list[_Token]) -> _Parsed:
             if j < len(tokens) and tokens[j].text == "&":
                 raise HOAError("alternating automata are not supported", line=tokens[j].line)
             edge_marks, j = _marks(tokens, j)
-            if edge_marks:
-                raise HOAError("transition-based acceptance marks are not supported", line=tok.line)
-            parsed.edges.append((current, label, target, tok.line))
+            parsed.edges.append(_Edge(current, label, target, edge_marks, tok.line))
             i = j
             continue
-        if tok.kind == "int":
-            raise HOAError("implicit labels are not supported; use [label] edges", line=tok.line)
         raise HOAError(f"unexpected {tok.text!r} in the body", line=tok.line)
     raise HOAError("missing --END--", line=tokens[-1].line)
+
+
+def _label(tokens: list[_Token], i: int) -> tuple[list[_Token], int]:
+    """The tokens of the ``[...]`` label at ``i``, and the position after it."""
+    j = i + 1
+    while j < len(tokens) and tokens[j].text != "]":
+        j += 1
+    if j >= len(tokens):
+        raise HOAError("unterminated label '['", line=tokens[i].line)
+    return tokens[i + 1 : j], j + 1
 
 
 def _marks(tokens: list[_Token], i: int) -> tuple[frozenset[int], int]:
@@ -575,24 +726,24 @@ class _LabelParser:
         raise HOAError(f"unexpected {tok.text!r} in a label", line=self.line)
 
 
-def _condition(
-    headers: dict[str, list[list[_Token]]],
-    marks_of: dict[State, frozenset[int]],
-    states: list[State],
-) -> Condition:
+def _acceptance_sets(headers: dict[str, list[list[_Token]]]) -> int:
     if "Acceptance" not in headers:
         raise HOAError("missing Acceptance: header")
     values = headers["Acceptance"][0]
     if not values or values[0].kind != "int":
         raise HOAError("Acceptance: needs a count of sets", line=values[0].line if values else None)
-    n_sets = int(values[0].text)
-    formula_tokens = values[1:]
+    return int(values[0].text)
+
+
+def _condition(
+    headers: dict[str, list[list[_Token]]],
+    marks_of: dict[State, frozenset[int]],
+    states: list[State],
+    n_sets: int,
+) -> Condition:
+    formula_tokens = headers["Acceptance"][0][1:]
     formula_text = "".join(t.text for t in formula_tokens)
     sets = [frozenset(q for q, m in marks_of.items() if i in m) for i in range(n_sets)]
-    for q, m in marks_of.items():
-        for i in m:
-            if i >= n_sets:
-                raise HOAError(f"state {q!r} has mark {i}, but Acceptance declares {n_sets} sets")
     expression = _AcceptanceParser(formula_tokens, sets, frozenset(states)).parse()
     acc_name = [t.text for t in headers.get("acc-name", [[]])[0]]
     named = _named_condition(acc_name, formula_text, sets, frozenset(states))

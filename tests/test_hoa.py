@@ -99,7 +99,6 @@ def test_rabin_header() -> None:
         (SPOT_STYLE.replace("[0] 1\nState: 1", "[3] 1\nState: 1"), "proposition 3"),
         (SPOT_STYLE.replace("[!0] 0\n[0] 1\nState: 1", "0\nState: 1"), "implicit labels"),
         (SPOT_STYLE.replace("Acceptance: 1 Inf(0)", "Acceptance: 1 Inf(4)"), "set 4"),
-        (SPOT_STYLE.replace("[0] 1\nState: 1", "[0] 1 {0}\nState: 1"), "transition-based"),
     ],
 )
 def test_bad_hoa(text: str, message: str) -> None:
