@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable
+from collections.abc import Hashable, Iterable, Mapping
 from typing import Any
 
-from automata.errors import InvalidStateError, InvalidSymbolError
+from automata.errors import InvalidArgumentError, InvalidStateError, InvalidSymbolError
 
 State = Hashable
 Symbol = Hashable
@@ -23,6 +23,37 @@ class Frozen:
 
     def _freeze(self) -> None:
         object.__setattr__(self, "_frozen", True)
+
+
+def collection(value: object, where: str) -> frozenset[Any]:
+    """``value`` as a frozenset, or an error naming ``where`` (a string is one name,
+    not a collection of its characters)."""
+    if isinstance(value, str | bytes) or not isinstance(value, Iterable):
+        raise InvalidArgumentError(f"{where} must be a collection, got {value!r}")
+    try:
+        return frozenset(value)
+    except TypeError:
+        raise InvalidArgumentError(f"{where}: every member must be hashable") from None
+
+
+def state_collection(value: object, states: frozenset[State], where: str) -> frozenset[State]:
+    """A collection of states; one state given where a collection is due is an error."""
+    try:
+        single = isinstance(value, Hashable) and value in states
+    except TypeError:
+        single = False
+    if single:
+        raise InvalidArgumentError(
+            f"{where} must be a collection of states, got the single state {value!r}; "
+            f"pass [{value!r}]"
+        )
+    return collection(value, where)
+
+
+def mapping(value: object, where: str) -> Mapping[Any, Any]:
+    if not isinstance(value, Mapping):
+        raise InvalidArgumentError(f"{where} must be a mapping, got {type(value).__name__}")
+    return value
 
 
 def require_state(states: frozenset[State], state: State, where: str) -> None:

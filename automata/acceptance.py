@@ -21,7 +21,34 @@ _SetMapT = Callable[[StateSet], StateSet]
 
 
 def _fs(states: Iterable[State]) -> StateSet:
-    return frozenset(states)
+    if isinstance(states, frozenset):
+        return states
+    if isinstance(states, str | bytes) or not isinstance(states, Iterable):
+        raise InvalidConditionError(f"expected a collection of states, got {states!r}")
+    try:
+        return frozenset(states)
+    except TypeError:
+        raise InvalidConditionError(f"states must be hashable: {states!r}") from None
+
+
+def _pairs(
+    pairs: Iterable[tuple[Iterable[State], Iterable[State]]], kind: str
+) -> tuple[tuple[StateSet, StateSet], ...]:
+    if isinstance(pairs, str | bytes) or not isinstance(pairs, Iterable):
+        raise InvalidConditionError(f"{kind} pairs must be a collection of pairs, got {pairs!r}")
+    result = []
+    for i, pair in enumerate(pairs):
+        if isinstance(pair, str | bytes) or not isinstance(pair, Iterable):
+            raise InvalidConditionError(
+                f"{kind} pair {i} must be a pair of state sets, got {pair!r}"
+            )
+        parts = list(pair)
+        if len(parts) != 2:
+            raise InvalidConditionError(
+                f"{kind} pair {i} must have two state sets, got {len(parts)}: {pair!r}"
+            )
+        result.append((_fs(parts[0]), _fs(parts[1])))
+    return tuple(result)
 
 
 def _describe(states: Iterable[State]) -> str:
@@ -268,6 +295,10 @@ class Muller(Condition):
     table: frozenset[StateSet]
 
     def __init__(self, table: Iterable[Iterable[State]]) -> None:
+        if isinstance(table, str | bytes) or not isinstance(table, Iterable):
+            raise InvalidConditionError(
+                f"a Muller table must be a collection of sets, got {table!r}"
+            )
         sets = frozenset(_fs(s) for s in table)
         if frozenset() in sets:
             raise InvalidConditionError(
@@ -310,7 +341,7 @@ class Rabin(Condition):
     pairs: tuple[tuple[StateSet, StateSet], ...]
 
     def __init__(self, pairs: Iterable[tuple[Iterable[State], Iterable[State]]]) -> None:
-        object.__setattr__(self, "pairs", tuple((_fs(e), _fs(f)) for e, f in pairs))
+        object.__setattr__(self, "pairs", _pairs(pairs, "Rabin"))
 
     def accepts(self, inf_set: Iterable[State]) -> bool:
         inf = _fs(inf_set)
@@ -346,7 +377,7 @@ class Streett(Condition):
     pairs: tuple[tuple[StateSet, StateSet], ...]
 
     def __init__(self, pairs: Iterable[tuple[Iterable[State], Iterable[State]]]) -> None:
-        object.__setattr__(self, "pairs", tuple((_fs(e), _fs(f)) for e, f in pairs))
+        object.__setattr__(self, "pairs", _pairs(pairs, "Streett"))
 
     def accepts(self, inf_set: Iterable[State]) -> bool:
         inf = _fs(inf_set)
@@ -402,6 +433,11 @@ class Parity(Condition):
             raise InvalidConditionError(f"parity order must be 'min' or 'max', not {order!r}")
         if kind not in ("even", "odd"):
             raise InvalidConditionError(f"parity kind must be 'even' or 'odd', not {kind!r}")
+        if not isinstance(priorities, Mapping):
+            raise InvalidConditionError(
+                f"parity priorities must be a mapping from state to int, got "
+                f"{type(priorities).__name__}"
+            )
         for state, priority in priorities.items():
             if not isinstance(priority, int) or isinstance(priority, bool) or priority < 0:
                 raise InvalidConditionError(
@@ -490,6 +526,12 @@ class EmersonLei(Condition):
     """A condition given directly by an Emerson-Lei formula."""
 
     expression: Formula
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.expression, Formula):
+            raise InvalidConditionError(
+                f"EmersonLei takes a Formula (Inf, Fin, And, Or), got {self.expression!r}"
+            )
 
     def accepts(self, inf_set: Iterable[State]) -> bool:
         return self.expression.holds(_fs(inf_set))

@@ -4,16 +4,23 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Hashable, Iterable, Mapping
+from typing import TYPE_CHECKING
 
 from automata._base import (
     Frozen,
+    collection,
     fresh_state,
+    mapping,
     require_state,
     require_symbol,
     require_word,
     sort_key,
+    state_collection,
 )
 from automata.errors import InvalidStateError, InvalidSymbolError
+
+if TYPE_CHECKING:
+    import graphviz
 
 State = Hashable
 Symbol = Hashable
@@ -22,6 +29,17 @@ Word = tuple[Symbol, ...]
 
 class DFA(Frozen):
     """A DFA; ``transitions[q][a]`` is the successor, and a missing one rejects."""
+
+    def to_graphviz(self) -> graphviz.Digraph:
+        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
+        from automata.render import to_graphviz
+
+        return to_graphviz(self)
+
+    def _repr_svg_(self) -> str | None:
+        from automata.render import svg_or_none
+
+        return svg_or_none(self)
 
     def __init__(
         self,
@@ -32,17 +50,17 @@ class DFA(Frozen):
         initial: State,
         final: Iterable[State],
     ) -> None:
-        self.states: frozenset[State] = frozenset(states)
-        self.alphabet: frozenset[Symbol] = frozenset(alphabet)
+        self.states: frozenset[State] = collection(states, "states")
+        self.alphabet: frozenset[Symbol] = collection(alphabet, "alphabet")
         self.initial = initial
-        self.final: frozenset[State] = frozenset(final)
+        self.final: frozenset[State] = state_collection(final, self.states, "final")
         require_state(self.states, initial, "initial state")
         for q in self.final:
             require_state(self.states, q, "final state")
         table: dict[State, dict[Symbol, State]] = {}
-        for q, row in transitions.items():
+        for q, row in mapping(transitions, "transitions").items():
             require_state(self.states, q, "transition source")
-            for a, r in row.items():
+            for a, r in mapping(row, f"the transitions of {q!r}").items():
                 require_symbol(self.alphabet, a, f"transition from {q!r}")
                 require_state(self.states, r, f"transition {q!r} --{a!r}-->")
             if row:

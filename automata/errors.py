@@ -11,6 +11,11 @@ class InvalidStateError(AutomatonError, ValueError):
     """A state is referenced that the automaton does not have."""
 
 
+class InvalidArgumentError(AutomatonError, TypeError):
+    """A constructor or method argument has the wrong shape (a row that is not a mapping,
+    a condition that is not a :class:`Condition`, one state where a collection is due)."""
+
+
 class InvalidSymbolError(AutomatonError, ValueError):
     """A symbol is used that is not in the automaton's alphabet."""
 

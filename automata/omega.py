@@ -5,21 +5,34 @@ from __future__ import annotations
 import itertools
 from collections.abc import Hashable, Iterable, Iterator, Mapping
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import networkx as nx
 
 from automata._base import (
     Frozen,
+    collection,
     fresh_state,
+    mapping,
     require_lasso,
     require_state,
     require_symbol,
     sort_key,
+    state_collection,
 )
 from automata._cycles import find_accepting_cycle, reachable
 from automata.acceptance import Condition, Muller, Parity
-from automata.errors import ConversionError, InvalidConditionError, InvalidStateError
+from automata.errors import (
+    ConversionError,
+    InvalidArgumentError,
+    InvalidConditionError,
+    InvalidStateError,
+    InvalidWordError,
+)
 from automata.words import Lasso, run_lasso
+
+if TYPE_CHECKING:
+    import graphviz
 
 State = Hashable
 Symbol = Hashable
@@ -33,7 +46,23 @@ class _OmegaAutomaton(Frozen):
     alphabet: frozenset[Symbol]
     condition: Condition
 
+    def to_graphviz(self) -> graphviz.Digraph:
+        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
+        from automata.render import to_graphviz
+
+        return to_graphviz(self)  # type: ignore[arg-type]
+
+    def _repr_svg_(self) -> str | None:
+        from automata.render import svg_or_none
+
+        return svg_or_none(self)  # type: ignore[arg-type]
+
     def _validate_condition(self) -> None:
+        if not isinstance(self.condition, Condition):
+            raise InvalidArgumentError(
+                "condition must be a Condition (Buchi, Muller, Rabin, Streett, Parity, ...), "
+                f"got {self.condition!r}"
+            )
         for q in self.condition.states():
             if q not in self.states:
                 raise InvalidStateError(
@@ -130,15 +159,15 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
         initial: State,
         condition: Condition,
     ) -> None:
-        self.states = frozenset(states)
-        self.alphabet = frozenset(alphabet)
+        self.states = collection(states, "states")
+        self.alphabet = collection(alphabet, "alphabet")
         self.initial = initial
         self.condition = condition
         require_state(self.states, initial, "initial state")
         table: dict[State, dict[Symbol, State]] = {}
-        for q, row in transitions.items():
+        for q, row in mapping(transitions, "transitions").items():
             require_state(self.states, q, "transition source")
-            for a, r in row.items():
+            for a, r in mapping(row, f"the transitions of {q!r}").items():
                 require_symbol(self.alphabet, a, f"transition from {q!r}")
                 require_state(self.states, r, f"transition {q!r} --{a!r}-->")
             table[q] = dict(row)
@@ -187,6 +216,7 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
     def run(self, word: Lasso) -> Lasso | None:
         """The run on ``word`` as a lasso of states (state before each symbol), or
         ``None`` when a transition is missing."""
+        _require_lasso_type(word)
         require_lasso(self.alphabet, word.prefix, word.cycle)
         return run_lasso(self.initial, self.step, word)
 
@@ -196,6 +226,7 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
         return None if run is None else run.infinity_set()
 
     def accepts(self, word: Lasso) -> bool:
+        _require_lasso_type(word)
         inf = self.inf_set(word)
         return inf is not None and self.condition.accepts(inf)
 
@@ -256,6 +287,9 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
 
     def rename_states(self, mapping: Mapping[State, State]) -> DeterministicOmegaAutomaton:
         """The same automaton with each state ``q`` called ``mapping[q]`` (injective)."""
+        for q in sorted(self.states, key=sort_key):
+            if q not in mapping:
+                raise InvalidStateError(f"rename_states: the mapping gives no name for state {q!r}")
         if len(set(mapping[q] for q in self.states)) != len(self.states):
             raise InvalidStateError("state renaming must be injective")
         return DeterministicOmegaAutomaton(
@@ -307,19 +341,19 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
         initial: Iterable[State],
         condition: Condition,
     ) -> None:
-        self.states = frozenset(states)
-        self.alphabet = frozenset(alphabet)
-        self.initial = frozenset(initial)
+        self.states = collection(states, "states")
+        self.alphabet = collection(alphabet, "alphabet")
+        self.initial = state_collection(initial, self.states, "initial")
         self.condition = condition
         for q in self.initial:
             require_state(self.states, q, "initial state")
         table: dict[State, dict[Symbol, frozenset[State]]] = {}
-        for q, row in transitions.items():
+        for q, row in mapping(transitions, "transitions").items():
             require_state(self.states, q, "transition source")
             table[q] = {}
-            for a, targets in row.items():
+            for a, targets in mapping(row, f"the transitions of {q!r}").items():
                 require_symbol(self.alphabet, a, f"transition from {q!r}")
-                succ = frozenset(targets)
+                succ = state_collection(targets, self.states, f"the successors of {q!r} on {a!r}")
                 for r in succ:
                     require_state(self.states, r, f"transition {q!r} --{a!r}-->")
                 if succ:
@@ -384,6 +418,7 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
 
     def accepts(self, word: Lasso) -> bool:
         """Decided on the product of the automaton with the lasso's positions."""
+        _require_lasso_type(word)
         require_lasso(self.alphabet, word.prefix, word.cycle)
         n_prefix, n_cycle = len(word.prefix), len(word.cycle)
 
@@ -402,6 +437,13 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
                     stack.append(succ)
                 product.add_edge(node, succ)
         return find_accepting_cycle(product, sources, _first, self.condition) is not None
+
+
+def _require_lasso_type(word: object) -> None:
+    if not isinstance(word, Lasso):
+        raise InvalidWordError(
+            f"expected a Lasso (for example parse_lasso('a (b)^w')), got {type(word).__name__}"
+        )
 
 
 def _first(node: Hashable) -> Hashable:

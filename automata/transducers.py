@@ -3,9 +3,26 @@
 from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Mapping
+from typing import TYPE_CHECKING
 
-from automata._base import Frozen, require_state, require_symbol, require_word, sort_key
-from automata.errors import IncompleteError, InvalidSymbolError, NondeterminismError
+from automata._base import (
+    Frozen,
+    collection,
+    mapping,
+    require_state,
+    require_symbol,
+    require_word,
+    sort_key,
+)
+from automata.errors import (
+    IncompleteError,
+    InvalidArgumentError,
+    InvalidSymbolError,
+    NondeterminismError,
+)
+
+if TYPE_CHECKING:
+    import graphviz
 
 State = Hashable
 Symbol = Hashable
@@ -14,6 +31,17 @@ Output = Hashable
 
 class Mealy(Frozen):
     """``transitions[q][a] == (next_state, output)``."""
+
+    def to_graphviz(self) -> graphviz.Digraph:
+        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
+        from automata.render import to_graphviz
+
+        return to_graphviz(self)
+
+    def _repr_svg_(self) -> str | None:
+        from automata.render import svg_or_none
+
+        return svg_or_none(self)
 
     def __init__(
         self,
@@ -24,15 +52,20 @@ class Mealy(Frozen):
         transitions: Mapping[State, Mapping[Symbol, tuple[State, Output]]],
         initial: State,
     ) -> None:
-        self.states: frozenset[State] = frozenset(states)
-        self.input_alphabet: frozenset[Symbol] = frozenset(input_alphabet)
-        self.output_alphabet: frozenset[Output] = frozenset(output_alphabet)
+        self.states: frozenset[State] = collection(states, "states")
+        self.input_alphabet: frozenset[Symbol] = collection(input_alphabet, "input_alphabet")
+        self.output_alphabet: frozenset[Output] = collection(output_alphabet, "output_alphabet")
         self.initial = initial
         require_state(self.states, initial, "initial state")
         table: dict[State, dict[Symbol, tuple[State, Output]]] = {}
-        for q, row in transitions.items():
+        for q, row in mapping(transitions, "transitions").items():
             require_state(self.states, q, "transition source")
-            for a, (r, out) in row.items():
+            for a, step in mapping(row, f"the transitions of {q!r}").items():
+                if not isinstance(step, tuple) or len(step) != 2:
+                    raise InvalidArgumentError(
+                        f"transition {q!r} --{a!r}-->: expected (next state, output), got {step!r}"
+                    )
+                r, out = step
                 require_symbol(self.input_alphabet, a, f"transition from {q!r}")
                 require_state(self.states, r, f"transition {q!r} --{a!r}-->")
                 if out not in self.output_alphabet:
@@ -136,6 +169,17 @@ class Mealy(Frozen):
 class Moore(Frozen):
     """``transitions[q][a]`` is the next state; ``outputs[q]`` the output of ``q``."""
 
+    def to_graphviz(self) -> graphviz.Digraph:
+        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
+        from automata.render import to_graphviz
+
+        return to_graphviz(self)
+
+    def _repr_svg_(self) -> str | None:
+        from automata.render import svg_or_none
+
+        return svg_or_none(self)
+
     def __init__(
         self,
         *,
@@ -146,11 +190,12 @@ class Moore(Frozen):
         outputs: Mapping[State, Output],
         initial: State,
     ) -> None:
-        self.states: frozenset[State] = frozenset(states)
-        self.input_alphabet: frozenset[Symbol] = frozenset(input_alphabet)
-        self.output_alphabet: frozenset[Output] = frozenset(output_alphabet)
+        self.states: frozenset[State] = collection(states, "states")
+        self.input_alphabet: frozenset[Symbol] = collection(input_alphabet, "input_alphabet")
+        self.output_alphabet: frozenset[Output] = collection(output_alphabet, "output_alphabet")
         self.initial = initial
         require_state(self.states, initial, "initial state")
+        outputs = mapping(outputs, "outputs")
         for q in self.states:
             if q not in outputs:
                 raise IncompleteError(f"state {q!r} has no output")
@@ -161,9 +206,9 @@ class Moore(Frozen):
                     f"state {q!r}: output {out!r} is not in the output alphabet"
                 )
         table: dict[State, dict[Symbol, State]] = {}
-        for q, row in transitions.items():
+        for q, row in mapping(transitions, "transitions").items():
             require_state(self.states, q, "transition source")
-            for a, r in row.items():
+            for a, r in mapping(row, f"the transitions of {q!r}").items():
                 require_symbol(self.input_alphabet, a, f"transition from {q!r}")
                 require_state(self.states, r, f"transition {q!r} --{a!r}-->")
             if row:

@@ -1,0 +1,105 @@
+"""Misused constructors raise the package's own errors, naming the argument."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import pytest
+
+from automata import (
+    DFA,
+    AutomatonError,
+    Buchi,
+    DeterministicOmegaAutomaton,
+    EmersonLei,
+    InvalidConditionError,
+    InvalidStateError,
+    InvalidWordError,
+    Mealy,
+    Muller,
+    NondeterministicOmegaAutomaton,
+    Parity,
+    Rabin,
+    Streett,
+)
+from automata.errors import InvalidArgumentError
+
+
+def det(**changes: object) -> DeterministicOmegaAutomaton:
+    arguments: dict[str, object] = {
+        "states": {"q", "r"},
+        "alphabet": {"a"},
+        "transitions": {"q": {"a": "r"}, "r": {"a": "q"}},
+        "initial": "q",
+        "condition": Buchi({"q"}),
+    }
+    arguments.update(changes)
+    return DeterministicOmegaAutomaton(**arguments)  # type: ignore[arg-type]
+
+
+def nondet(**changes: object) -> NondeterministicOmegaAutomaton:
+    arguments: dict[str, object] = {
+        "states": {"q", "r"},
+        "alphabet": {"a"},
+        "transitions": {"q": {"a": {"r"}}, "r": {"a": {"q", "r"}}},
+        "initial": {"q"},
+        "condition": Buchi({"q"}),
+    }
+    arguments.update(changes)
+    return NondeterministicOmegaAutomaton(**arguments)  # type: ignore[arg-type]
+
+
+CASES: list[tuple[Callable[[], object], type[AutomatonError], str]] = [
+    (lambda: Rabin([({"q"}, {"r"}, {"q"})]), InvalidConditionError, "Rabin pair 0 must have two"),
+    (lambda: Rabin(["qr"]), InvalidConditionError, "Rabin pair 0 must be a pair"),
+    (lambda: Streett([{"q"}]), InvalidConditionError, "Streett pair 0"),
+    (lambda: Rabin(3), InvalidConditionError, "Rabin pairs must be a collection"),  # type: ignore[arg-type]
+    (lambda: Buchi("q"), InvalidConditionError, "collection of states"),
+    (lambda: Muller(7), InvalidConditionError, "Muller table"),  # type: ignore[arg-type]
+    (lambda: Parity([("q", 1)]), InvalidConditionError, "mapping"),  # type: ignore[arg-type]
+    (lambda: EmersonLei("Inf(0)"), InvalidConditionError, "takes a Formula"),  # type: ignore[arg-type]
+    (lambda: det(transitions=[("q", "a", "r")]), InvalidArgumentError, "transitions must be"),
+    (lambda: det(transitions={"q": ["a", "r"]}), InvalidArgumentError, "transitions of 'q'"),
+    (lambda: det(condition={"q"}), InvalidArgumentError, "condition must be a Condition"),
+    (lambda: det(states=5), InvalidArgumentError, "states must be a collection"),
+    (lambda: det(states=[["q"]]), InvalidArgumentError, "hashable"),
+    (lambda: nondet(initial="q"), InvalidArgumentError, "single state 'q'; pass"),
+    (lambda: nondet(initial=0), InvalidArgumentError, "initial must be a collection"),
+    (
+        lambda: nondet(transitions={"q": {"a": "r"}}),
+        InvalidArgumentError,
+        "successors of 'q' on 'a'",
+    ),
+    (lambda: det().rename_states({"q": "x"}), InvalidStateError, "no name for state 'r'"),
+    (lambda: det().accepts("a (a)^w"), InvalidWordError, "expected a Lasso"),  # type: ignore[arg-type]
+    (lambda: nondet().accepts("a (a)^w"), InvalidWordError, "expected a Lasso"),  # type: ignore[arg-type]
+    (
+        lambda: DFA(states={"q"}, alphabet={"a"}, transitions={}, initial="q", final="q"),
+        InvalidArgumentError,
+        "final must be a collection",
+    ),
+    (
+        lambda: Mealy(
+            states={"q"},
+            input_alphabet={"a"},
+            output_alphabet={0},
+            transitions={"q": {"a": "q"}},
+            initial="q",
+        ),
+        InvalidArgumentError,
+        "expected \\(next state, output\\)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("build", "error", "message"), CASES)
+def test_misuse_is_an_automaton_error(
+    build: Callable[[], object], error: type[AutomatonError], message: str
+) -> None:
+    with pytest.raises(error, match=message):
+        build()
+
+
+def test_the_new_error_is_also_a_type_error() -> None:
+    with pytest.raises(TypeError):
+        det(condition=None)
