@@ -21,6 +21,7 @@ from automata.acceptance import (
     Rabin,
     Streett,
 )
+from automata.determinise import determinise
 from automata.dfa import DFA
 from automata.errors import (
     AutomatonError,
@@ -71,6 +72,7 @@ __all__ = [
     "Parity",
     "Rabin",
     "Streett",
+    "determinise",
     "format_lasso",
     "format_word",
     "parse_lasso",

@@ -400,12 +400,13 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
         )
 
     def to_deterministic(self) -> DeterministicOmegaAutomaton:
-        """The same automaton as a deterministic one, if it is (no determinisation)."""
+        """An equivalent deterministic automaton: the same one where it already is
+        deterministic, else (for a Büchi or generalised Büchi condition) a min-even
+        parity automaton of Safra trees (:func:`automata.determinise.determinise`)."""
         if not self.is_deterministic():
-            raise ConversionError(
-                "the automaton is nondeterministic; determinising Büchi automata "
-                "(Safra) is not implemented"
-            )
+            from automata.determinise import determinise
+
+            return determinise(self)
         return DeterministicOmegaAutomaton(
             states=self.states,
             alphabet=self.alphabet,
