@@ -20,9 +20,16 @@ EXIT_OK, EXIT_FAILED, EXIT_UNREADABLE = 0, 1, 2
 
 def load_machine(path: str, fmt: str) -> RewardMachine:
     if fmt == "reference" or (fmt == "auto" and Path(path).suffix == ".txt"):
-        from rewardmachines.reference import load_reference
+        import warnings
 
-        return load_reference(path)
+        from rewardmachines.reference import ReferenceFormatWarning, load_reference
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", ReferenceFormatWarning)
+            machine = load_reference(path)
+        for warning in caught:
+            print(f"warning: {warning.message}", file=sys.stderr)
+        return machine
     from rewardmachines.dsl import load
 
     return load(path)

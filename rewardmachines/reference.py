@@ -6,11 +6,17 @@ transition per line, ``(u1, u2, 'dnf formula', ConstantRewardFunction(r))``, whe
 formula is a DNF over ``&``, ``|``, ``!`` and proposition names (or ``True``). ``#``
 starts a comment. As in the reference loader, transitions out of terminal states are
 ignored. States become the strings ``"0"``, ``"1"``, ...
+
+Read as the reference code reads it: ``True`` and ``False`` are constants wherever they
+stand in a formula, and of two lines with the same ``(u1, u2)`` the last one counts
+(with a :class:`ReferenceFormatWarning` that names both lines).
 """
 
 from __future__ import annotations
 
+import math
 import re
+import warnings
 from pathlib import Path
 
 import sympy
@@ -28,6 +34,12 @@ _EDGE = re.compile(
     r"(?P<fn>[A-Za-z_]\w*)\s*\((?P<args>[^()]*)\)\s*\)"
 )
 _NUMBER = re.compile(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?")
+#: State numbers longer than this are refused (Python's int() stops at 4,300 digits).
+MAX_STATE_DIGITS = 100
+
+
+class ReferenceFormatWarning(UserWarning):
+    """The file is read as the reference code reads it, which may not be what was meant."""
 
 
 def _strip_comment(line: str) -> str:
@@ -45,7 +57,8 @@ def _strip_comment(line: str) -> str:
 
 def read_reference(text: str, *, path: str = "<string>", name: str | None = None) -> RewardMachine:
     """Parse the reference format into an (episodic) :class:`RewardMachine`."""
-    raw = text.splitlines()
+    # split at "\n" only, as line numbers are counted (see rewardmachines.dsl)
+    raw = [line.removesuffix("\r") for line in text.split("\n")]
     numbered = [(i + 1, _strip_comment(line)) for i, line in enumerate(raw)]
     numbered = [(n, line.strip()) for n, line in numbered if line.strip()]
 
@@ -61,15 +74,27 @@ def read_reference(text: str, *, path: str = "<string>", name: str | None = None
         raise fail(f"the initial state must be an integer, not {first!r}", first_no)
     if not _LIST.fullmatch(second):
         raise fail(f"expected a list of terminal states like [2, 3], not {second!r}", second_no)
-    terminal = {int(x) for x in _INT.findall(second)}
-    initial = int(first)
+
+    def state_number(digits: str, line: int) -> int:
+        if len(digits.lstrip("-")) > MAX_STATE_DIGITS:
+            raise fail(
+                f"a state number of {len(digits.lstrip('-'))} digits; at most "
+                f"{MAX_STATE_DIGITS} are read",
+                line,
+                raw[line - 1].find(digits) + 1,
+            )
+        return int(digits)
+
+    terminal = {state_number(x, second_no) for x in _INT.findall(second)}
+    initial = state_number(first, first_no)
     mentioned: set[int] = {initial} | terminal
     transitions: list[Transition] = []
+    line_of: dict[tuple[int, int], int] = {}
     for number, line in numbered[2:]:
         match = _EDGE.fullmatch(line)
         if match is None:
             raise fail("expected (u1, u2, 'formula', ConstantRewardFunction(r))", number)
-        u1, u2 = int(match.group(1)), int(match.group(2))
+        u1, u2 = state_number(match.group(1), number), state_number(match.group(2), number)
         mentioned |= {u1, u2}
         if match.group("fn") != "ConstantRewardFunction":
             raise fail(
@@ -81,6 +106,8 @@ def read_reference(text: str, *, path: str = "<string>", name: str | None = None
         args = match.group("args").strip()
         if not _NUMBER.fullmatch(args):
             raise fail(f"ConstantRewardFunction needs one number, not {args!r}", number)
+        if not math.isfinite(float(args)):
+            raise fail(f"the reward {args[:20]}... is too large for a float", number)
         if u1 in terminal:
             continue  # the reference loader skips transitions out of terminal states
         formula_text = match.group("formula").strip()
@@ -95,6 +122,18 @@ def read_reference(text: str, *, path: str = "<string>", name: str | None = None
         except DSLError as error:
             offset = match.start("formula") + (len(raw[number - 1]) - len(raw[number - 1].lstrip()))
             raise fail(error.message, number, offset + (error.column or 1)) from None
+        # the reference code evaluates the atoms True and False as constants
+        guard = guard.subs({sympy.Symbol("True"): sympy.true, sympy.Symbol("False"): sympy.false})
+        if (u1, u2) in line_of:
+            warnings.warn(
+                f"{path}:{number}: transition ({u1}, {u2}) is given again (first on line "
+                f"{line_of[(u1, u2)]}); the reference code keeps the last one, and so does "
+                "this reader",
+                ReferenceFormatWarning,
+                stacklevel=2,
+            )
+            transitions = [t for t in transitions if (t.source, t.target) != (str(u1), str(u2))]
+        line_of[(u1, u2)] = number
         transitions.append(Transition(str(u1), str(u2), guard, float(args)))
     states = [str(u) for u in sorted(mentioned)]
     propositions: list[str] = sorted(set().union(*(propositions_of(t.guard) for t in transitions)))
@@ -137,13 +176,26 @@ def write_reference(machine: RewardMachine, *, drop_unsupported: bool = False) -
     number = {u: i for i, u in enumerate(machine.states)}
     terminal = sorted(number[u] for u in machine.terminal)
     lines = [f"{number[machine.initial]} # initial state", f"{terminal} # terminal states"]
+    # The reference code keeps one formula per (u1, u2): transitions between the same two
+    # states become one line, which needs them to share their reward.
+    pairs: dict[tuple[str, str], list[Transition]] = {}
     for t in machine.delta_u_transitions():
-        formula = _dnf_text(t.guard)
+        pairs.setdefault((t.source, t.target), []).append(t)
+    for (source, target), group in pairs.items():
+        rewards = sorted({t.reward for t in group})
+        if len(rewards) > 1:
+            raise RewardMachineError(
+                f"the transitions {source!r} -> {target!r} with rewards "
+                + " and ".join(f"{r:g}" for r in rewards)
+                + " cannot be written: the reference format has one formula and one "
+                "reward per pair of states"
+            )
+        formula = _dnf_text(sympy.Or(*(t.guard for t in group)))
         if formula is None:
             continue  # a guard that never holds
-        reward = int(t.reward) if t.reward.is_integer() else t.reward
+        reward = int(rewards[0]) if rewards[0].is_integer() else rewards[0]
         lines.append(
-            f"({number[t.source]},{number[t.target]},'{formula}',ConstantRewardFunction({reward}))"
+            f"({number[source]},{number[target]},'{formula}',ConstantRewardFunction({reward}))"
         )
     return "\n".join(lines) + "\n"
 

@@ -140,3 +140,16 @@ def test_a_word_is_decided_where_its_run_is_deterministic(
     assert "accepted: inf-set is in 𝓕" in out  # the run never enters b
     code, out, _ = run(rm_check, [str(path), "--word", "{} ({p})^w"], capsys)
     assert code == 1 and "rejected: the run is not unique" in out
+
+
+def test_reference_file_warnings_are_one_line_each(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "twice.txt"
+    path.write_text(
+        "0\n[1]\n(0,1,'a',ConstantRewardFunction(1))\n(0,1,'a|b',ConstantRewardFunction(1))\n"
+    )
+    rm_check([str(path)])
+    err = capsys.readouterr().err
+    assert f"warning: {path}:4: transition (0, 1) is given again (first on line 3)" in err
+    assert "Traceback" not in err and "ReferenceFormatWarning" not in err

@@ -13,6 +13,7 @@ from rewardmachines import (
     read_reference,
     write_reference,
 )
+from rewardmachines.reference import ReferenceFormatWarning
 from tests.rm_strategies import machines
 
 OFFICE = """0 # initial state
@@ -89,3 +90,31 @@ def test_bad_reference_files(text: str, message: str, line: int) -> None:
     with pytest.raises(DSLError, match=re.escape(message)) as info:
         read_reference(text, path="t.txt")
     assert info.value.line == line
+
+
+def test_true_and_false_are_constants_inside_formulas() -> None:
+    machine = read_reference(
+        "0\n[1]\n(0,1,'a&True',ConstantRewardFunction(1))\n(0,0,'!a|False',ConstantRewardFunction(0))\n"
+    )
+    assert machine.propositions == ("a",) or list(machine.propositions) == ["a"]
+    assert machine.delta("0", frozenset({"a"})) == ("1", 1.0)
+    assert machine.delta("0", frozenset()) == ("0", 0.0)
+
+
+def test_a_repeated_pair_keeps_the_last_formula_and_warns() -> None:
+    text = "0\n[1]\n(0,1,'a',ConstantRewardFunction(1))\n(0,1,'b',ConstantRewardFunction(2))\n"
+    with pytest.warns(
+        ReferenceFormatWarning,
+        match="<string>:4: transition \\(0, 1\\) is given again \\(first on line 3\\)",
+    ):
+        machine = read_reference(text)
+    assert machine.delta("0", frozenset({"b"})) == ("1", 2.0)
+    assert list(machine.propositions) == ["b"]
+    assert machine.delta("0", frozenset()) is None
+
+
+def test_absurd_numbers_are_located_errors() -> None:
+    with pytest.raises(DSLError, match=":1:1: a state number of 5000 digits"):
+        read_reference("1" * 5000 + "\n[1]\n")
+    with pytest.raises(DSLError, match=r":3:.*too large for a float"):
+        read_reference("0\n[1]\n(0,1,'a',ConstantRewardFunction(" + "9" * 400 + "))\n")
