@@ -1,31 +1,38 @@
-"""rm-check's checks on the gantry machine and on a generated 200-state, 16-proposition
-machine. Run: ``python benchmarks/bench_checks.py [--states N] [--propositions P]``."""
+"""Parsing and rm-check's checks: the gantry machine, and a generated machine of 201
+states, 16 propositions and 3,401 transitions written in the language (parsed from its
+text, then checked), and the refusal of absurdly nested formulas.
+Run: ``python benchmarks/bench_checks.py [--states N] [--propositions P]``."""
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import random
 import time
 
 import sympy
 
-from rewardmachines import RewardMachine, Transition, builtin, check
+from rewardmachines import DSLError, RewardMachine, Transition, builtin, check, parse, to_dsl
+from rewardmachines.dsl import parse_formula
 
 
 def generated_machine(n_states: int, n_props: int, seed: int) -> RewardMachine:
-    """Each state splits on two random propositions (four guards that partition 2^P)
-    and a third decides an error; the first guard continues a ring through all states
-    (so that they form one SCC), the others go anywhere; Error forwards to u0."""
+    """Each state splits on four random propositions (sixteen guards that partition
+    2^P) unless a fifth signals an error; the first guard continues a ring through all
+    states (so that they form one SCC), the others go anywhere; Error forwards to u0.
+    200 states give 201 states and 3,401 transitions."""
     rng = random.Random(seed)
     props = [f"p{i}" for i in range(n_props)]
     states = [f"u{i}" for i in range(n_states)]
     symbols = [sympy.Symbol(p) for p in props]
     transitions = []
     for i, u in enumerate(states):
-        a, b, e = rng.sample(symbols, 3)
-        targets = [states[(i + 1) % n_states]] + [rng.choice(states) for _ in range(3)]
-        for guard, target in zip((a & b, a & ~b, ~a & b, ~a & ~b), targets, strict=True):
-            transitions.append(Transition(u, target, guard & ~e, rng.randint(0, 5)))
+        *split, e = rng.sample(symbols, 5)
+        targets = [states[(i + 1) % n_states]] + [rng.choice(states) for _ in range(15)]
+        cubes = itertools.product((True, False), repeat=4)
+        for bits, target in zip(cubes, targets, strict=True):
+            guard = sympy.And(*(s if b else ~s for s, b in zip(split, bits, strict=True)), ~e)
+            transitions.append(Transition(u, target, guard, rng.randint(0, 5)))
         transitions.append(Transition(u, "Error", e, 0))
     transitions.append(Transition("Error", states[0], sympy.true, 0, forwarding=True))
     return RewardMachine(
@@ -55,12 +62,27 @@ def main() -> None:
     print(
         f"gantry machine (10 states, 9 propositions): {gantry_time:.3f} s, well-formed={gantry_ok}"
     )
-    machine = generated_machine(args.states, args.propositions, args.seed)
-    big_time, big_ok = timed(machine)
+    text = to_dsl(generated_machine(args.states, args.propositions, args.seed))
+    best_parse = best_check = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        machine = parse(text)
+        best_parse = min(best_parse, time.perf_counter() - start)
+        check_time, ok = timed(machine)
+        best_check = min(best_check, check_time)
     print(
-        f"generated machine ({args.states} states, {args.propositions} propositions, "
-        f"{len(machine.transitions)} transitions): {big_time:.3f} s, well-formed={big_ok}"
+        f"generated machine ({len(machine.states)} states, {args.propositions} propositions, "
+        f"{len(machine.transitions)} transitions, {len(text):,} characters), best of 3: "
+        f"parse {best_parse:.3f} s + check {best_check:.3f} s = "
+        f"{best_parse + best_check:.3f} s, well-formed={ok}"
     )
+    for nested in ("a & (" * 100_000, "!" * 100_000 + "a"):
+        start = time.perf_counter()
+        try:
+            parse_formula(nested)
+        except DSLError as error:
+            message = str(error)
+        print(f"{nested[:6]!r}... refused in {time.perf_counter() - start:.4f} s: {message}")
 
 
 if __name__ == "__main__":

@@ -150,6 +150,12 @@ class _Analysis:
             return self.space.witness_of_table(self.tables[a] & self.tables[b])
         return self.space.witness(sympy.And(a.guard, b.guard))
 
+    def any_overlap(self, transitions: list[Transition]) -> bool:
+        """Whether some allowed valuation satisfies two of the guards (tabulated only)."""
+        return len(transitions) > 1 and self.space.overlapping(
+            [self.tables[t] for t in transitions]
+        )
+
     def beside(self, t: Transition, others: list[Transition]) -> Valuation | None:
         """A valuation that takes ``t`` and none of ``others``."""
         if self.space.tabulated:
@@ -197,6 +203,8 @@ def _groups(machine: RewardMachine) -> Iterable[tuple[str, bool, list[Transition
 
 def _determinism(a: _Analysis) -> CheckResult:
     for u, forwarding, transitions in _groups(a.machine):
+        if a.space.tabulated and not a.any_overlap(transitions):
+            continue  # one count per valuation instead of every pair of guards
         for x, y in itertools.combinations(transitions, 2):
             sigma = a.overlap(x, y)
             if sigma is not None:
@@ -264,12 +272,14 @@ def _possible(a: _Analysis, group: frozenset[str]) -> tuple[bool, str]:
     outside = sorted(u for u in group if u not in a.reachable)
     if outside:
         return False, f"state {outside[0]!r} is not reachable"
-    sub = a.runs.subgraph(group)
+    sub = nx.DiGraph(a.runs.subgraph(group))
     ordered = [u for u in a.machine.states if u in group]
     if len(ordered) == 1:
         u = ordered[0]
         return (True, "") if sub.has_edge(u, u) else (False, f"{u!r} has no self-loop")
-    for x in ordered:
+    if nx.is_strongly_connected(sub):
+        return True, ""
+    for x in ordered:  # only to name the first pair that does not reach each other
         reached = nx.descendants(sub, x)
         for y in ordered:
             if y != x and y not in reached:
@@ -277,14 +287,27 @@ def _possible(a: _Analysis, group: frozenset[str]) -> tuple[bool, str]:
     return True, ""
 
 
+def _reaching(graph: nx.DiGraph[str], targets: Iterable[str]) -> set[str]:
+    """The nodes with a path (of length 0 or more) into ``targets``: one backward search."""
+    found = set(targets)
+    todo = list(found)
+    while todo:
+        for p in graph.predecessors(todo.pop()):
+            if p not in found:
+                found.add(p)
+                todo.append(p)
+    return found
+
+
 def _accepting_reachable(a: _Analysis) -> CheckResult:
     m = a.machine
     possible = [g for g in m.accepting if _possible(a, g)[0]]
     targets = set().union(*possible) if possible else set()
+    reaching = _reaching(a.runs, targets)
     for u in m.non_terminal:
         if u not in a.reachable:
             continue
-        if not ({u} | nx.descendants(a.runs, u)) & targets:
+        if u not in reaching:
             return CheckResult(
                 "continuing: an 𝓕 set stays reachable",
                 FAIL,
@@ -372,8 +395,10 @@ def _episodic_end(a: _Analysis) -> CheckResult:
     name = "episodic: F stays reachable"
     if not m.terminal:
         return CheckResult(name, FAIL, "an episodic machine (no 𝓕) needs terminal states F")
+    reaching = _reaching(a.graph, m.terminal)
     for u in m.non_terminal:
-        if u in a.reachable and not (nx.descendants(a.graph, u) & m.terminal):
+        # one step or more: a terminal state u itself does not count
+        if u in a.reachable and not any(w in reaching for w in a.graph.successors(u)):
             return CheckResult(name, FAIL, f"from {u!r} no terminal state can be reached", u)
     return CheckResult(name, PASS, "from every reachable state the task can still end in F")
 

@@ -10,9 +10,10 @@ import re
 from collections.abc import Callable, Iterable
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import sympy
-from lark import Lark, Token, Tree
+from lark import Lark, Token, Transformer, Tree
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
 
 from rewardmachines.errors import DSLError, RewardMachineError
@@ -47,6 +48,10 @@ _TOKEN_NAMES = {
     "TRUE": "'true'",
     "FALSE": "'false'",
     "ASSUME": "'assume'",
+    "KW_NAME": "'name'",
+    "KW_PROPOSITIONS": "'propositions'",
+    "KW_STATES": "'states'",
+    "KW_INITIAL": "'initial'",
     "$END": "the end of the file",
 }
 
@@ -55,12 +60,15 @@ def _parser() -> Lark:
     global _PARSER
     if _PARSER is None:
         grammar = resources.files("rewardmachines").joinpath("grammar.lark").read_text("utf-8")
+        # Formulas are built while parsing (no tree for them), and positions come from
+        # tokens, not propagated through every node: both matter for large machines.
         _PARSER = Lark(
             grammar,
             parser="lalr",
             maybe_placeholders=False,
-            propagate_positions=True,
+            propagate_positions=False,
             start=["start", "formula"],
+            transformer=_FormulaBuilder(),
         )
     return _PARSER
 
@@ -85,24 +93,56 @@ def load(path: str | Path) -> RewardMachine:
 def parse(text: str, *, path: str = "<string>") -> RewardMachine:
     """Parse reward-machine text; every problem is a :class:`DSLError` with its place."""
     tree, located = _parse_tree(text, path, "start")
-    try:
-        return _Builder(path, located).build(tree)
-    except RecursionError:
-        raise located("formula nested too deeply", None, None) from None
+    return _Builder(path, located).build(tree)
 
 
 def parse_formula(text: str, *, path: str = "<string>") -> Guard:
     """Parse one formula in the language's syntax (``!``, ``&``, ``|``, ``->``, ``<->``)."""
-    tree, located = _parse_tree(text, path, "formula")
-    try:
-        return _formula(tree)
-    except RecursionError:
-        raise located("formula nested too deeply", None, None) from None
+    result, _located = _parse_tree(text, path, "formula")
+    assert isinstance(result, _Formula)
+    return result.expr
+
+
+#: Deepest nesting of parentheses and negations read; deeper is a located error (it
+#: would only cost time: a formula that deep is not written by hand).
+MAX_NESTING = 100
+
+_NESTING = re.compile(
+    r'"(?:[^"\\\n]|\\.)*"|#[^\n]*|[A-Za-z_][A-Za-z0-9_]*(?:\([A-Za-z0-9_,]*\))?|[()!\n]'
+)
+
+
+def _check_nesting(text: str, located: Callable[[str, int | None, int | None], DSLError]) -> None:
+    """Refuse absurd nesting before parsing, in one pass over the text."""
+    if text.count("(") + text.count("!") <= MAX_NESTING:
+        return
+    depth, negations, line, line_start = 0, 0, 1, 0
+    for match in _NESTING.finditer(text):
+        token = match.group()
+        if token == "\n":
+            line, line_start = line + 1, match.end()
+            continue
+        if token == "(":
+            depth += 1
+        elif token == ")":
+            depth = max(depth - 1, 0)
+        elif token == "!":
+            negations += 1
+        else:
+            negations = 0  # a name ends a run of negations
+            continue
+        if depth + negations > MAX_NESTING:
+            raise located(
+                f"formula nested too deeply (more than {MAX_NESTING} levels of "
+                "parentheses and '!')",
+                line,
+                match.start() - line_start + 1,
+            )
 
 
 def _parse_tree(
     text: str, path: str, start: str
-) -> tuple[Tree[Token], Callable[[str, int | None, int | None], DSLError]]:
+) -> tuple[Any, Callable[[str, int | None, int | None], DSLError]]:
     # Lines as the parser counts them: split at "\n" only (str.splitlines also splits at
     # \x0b, \x0c, \x1c-\x1e, \x85, \u2028 and \u2029, which would shift the excerpt).
     lines = [line.removesuffix("\r") for line in text.split("\n")]
@@ -113,6 +153,7 @@ def _parse_tree(
         source = lines[line - 1] if line is not None and 0 < line <= len(lines) else None
         return DSLError(message, path=path, line=line, column=column, source_line=source)
 
+    _check_nesting(text, located)
     try:
         tree = _parser().parse(text, start=start)
     except UnexpectedCharacters as error:
@@ -139,8 +180,6 @@ def _parse_tree(
         ) from None
     except LarkError as error:  # pragma: no cover - other lark failures
         raise located(f"cannot parse: {error}", None, None) from None
-    except RecursionError:
-        raise located("formula nested too deeply", None, None) from None
     return tree, located
 
 
@@ -168,15 +207,16 @@ class _Builder:
         initial: tuple[str, Token] | None = None
         terminal: list[tuple[str, Token]] = []
         accepting: list[list[tuple[str, Token]]] = []
-        assumes: list[Tree[Token]] = []
+        assumes: list[_Formula] = []
         arrows: list[tuple[Tree[Token], bool]] = []
         seen_decl: dict[str, Token] = {}
 
         for item in tree.children:
             assert isinstance(item, Tree)
             kind = str(item.data)
-            first = Token("KEYWORD", "", line=item.meta.line, column=item.meta.column)
             if kind in ("name_decl", "props_decl", "states_decl", "initial_decl"):
+                first = item.children[0]  # the keyword
+                assert isinstance(first, Token)
                 if kind in seen_decl:
                     raise self.error(
                         f"'{kind.removesuffix('_decl').replace('props', 'propositions')}' is "
@@ -185,10 +225,10 @@ class _Builder:
                     )
                 seen_decl[kind] = first
             if kind == "name_decl":
-                name = _unquote(_tokens(item)[0])
+                name = _unquote(_tokens(item)[1])
             elif kind == "props_decl":
                 declared_props = []
-                for tok in _tokens(item):
+                for tok in _tokens(item)[1:]:
                     if str(tok) in declared_props:
                         raise self.error(f"proposition {str(tok)!r} is declared twice", tok)
                     declared_props.append(str(tok))
@@ -207,7 +247,7 @@ class _Builder:
                     assert isinstance(state_set, Tree)
                     accepting.append(self.states(state_set))
             elif kind == "assume_decl":
-                assumes.append(item.children[1])  # type: ignore[arg-type]
+                assumes.append(item.children[1])  # type: ignore[arg-type]  # built formula
             else:
                 arrows.append((item, kind == "forwarding"))
 
@@ -229,8 +269,10 @@ class _Builder:
 
         propositions = declared_props if declared_props is not None else []
         prop_tokens: list[Token] = []
-        for formula in assumes + [a.children[3] for a, _ in arrows]:
-            prop_tokens.extend(_prop_tokens(formula))
+        guards = [a.children[3] for a, _ in arrows]
+        for formula in [*assumes, *guards]:
+            if isinstance(formula, _Formula):  # not 'else'
+                prop_tokens.extend(formula.props)
         for tok in prop_tokens:
             if str(tok) not in propositions:
                 if declared_props is not None:
@@ -277,7 +319,7 @@ class _Builder:
                     raise self.error(
                         f"reward {str(reward_tok)!r} is not a finite number", reward_tok
                     )
-            guard = sympy.true if otherwise else _formula(guard_node)
+            guard = guard_node.expr if isinstance(guard_node, _Formula) else sympy.true
             transitions.append(
                 Transition(
                     source, target, guard, reward, forwarding=forwarding, otherwise=otherwise
@@ -291,7 +333,7 @@ class _Builder:
                 initial=initial[0],
                 terminal=terminal_names,
                 accepting=[[s for s, _ in group] for group in accepting],
-                assume=sympy.And(*(_formula(a) for a in assumes)) if assumes else sympy.true,
+                assume=sympy.And(*(a.expr for a in assumes)) if assumes else sympy.true,
                 transitions=transitions,
             )
         except RewardMachineError as error:
@@ -303,7 +345,10 @@ class _Builder:
             if isinstance(child, Tree) and child.data == "state":
                 tok = child.children[0]
                 assert isinstance(tok, Token)
-                found.append((_unquote(tok) if tok.type == "STRING" else str(tok), tok))
+                name = _unquote(tok) if tok.type == "STRING" else str(tok)
+                if not name:
+                    raise self.error("a state name cannot be empty", tok)
+                found.append((name, tok))
         return found
 
 
@@ -311,42 +356,50 @@ def _tokens(tree: Tree[Token]) -> list[Token]:
     return [c for c in tree.children if isinstance(c, Token)]
 
 
-def _prop_tokens(node: Tree[Token] | Token) -> list[Token]:
-    if isinstance(node, Token):
-        return []
-    if node.data == "prop":
-        tok = node.children[0]
-        assert isinstance(tok, Token)
-        return [tok]
-    result: list[Token] = []
-    for child in node.children:
-        if isinstance(child, Tree):
-            result.extend(_prop_tokens(child))
-    return result
+class _Formula:
+    """A formula as parsed: the sympy expression and its proposition tokens (for
+    located errors)."""
+
+    __slots__ = ("expr", "props")
+
+    def __init__(self, expr: Guard, props: list[Token]) -> None:
+        self.expr, self.props = expr, props
 
 
-def _formula(node: Tree[Token] | Token) -> Guard:
-    if isinstance(node, Token):
-        raise AssertionError(f"unexpected token {node!r} in a formula")
-    kind = str(node.data)
-    subtrees = [c for c in node.children if isinstance(c, Tree)]
-    if kind == "prop":
-        return sympy.Symbol(str(node.children[0]))
-    if kind == "const_true":
-        return sympy.true
-    if kind == "const_false":
-        return sympy.false
-    if kind == "negation":
-        return sympy.Not(_formula(subtrees[0]))
-    if kind == "conj":
-        return sympy.And(*(_formula(c) for c in subtrees))
-    if kind == "disj":
-        return sympy.Or(*(_formula(c) for c in subtrees))
-    if kind == "implies":
-        return sympy.Implies(_formula(subtrees[0]), _formula(subtrees[1]))
-    if kind == "equiv":
-        return sympy.Equivalent(_formula(subtrees[0]), _formula(subtrees[1]))
-    raise AssertionError(f"unknown formula node {kind}")
+def _props(parts: Iterable[_Formula]) -> list[Token]:
+    return [tok for part in parts for tok in part.props]
+
+
+class _FormulaBuilder(Transformer[Token, Any]):
+    """Builds formulas bottom-up while the LALR parser reduces: no recursion, so any
+    nesting the parser accepts is built."""
+
+    def prop(self, children: list[Token]) -> _Formula:
+        return _Formula(sympy.Symbol(str(children[0])), [children[0]])
+
+    def const_true(self, children: list[Token]) -> _Formula:
+        return _Formula(sympy.true, [])
+
+    def const_false(self, children: list[Token]) -> _Formula:
+        return _Formula(sympy.false, [])
+
+    def negation(self, children: list[Any]) -> _Formula:
+        inner = children[-1]
+        return _Formula(sympy.Not(inner.expr), inner.props)
+
+    def conj(self, children: list[_Formula]) -> _Formula:
+        return _Formula(sympy.And(*(c.expr for c in children)), _props(children))
+
+    def disj(self, children: list[_Formula]) -> _Formula:
+        return _Formula(sympy.Or(*(c.expr for c in children)), _props(children))
+
+    def implies(self, children: list[Any]) -> _Formula:
+        left, right = children[0], children[-1]
+        return _Formula(sympy.Implies(left.expr, right.expr), _props((left, right)))
+
+    def equiv(self, children: list[Any]) -> _Formula:
+        left, right = children[0], children[-1]
+        return _Formula(sympy.Equivalent(left.expr, right.expr), _props((left, right)))
 
 
 def _unquote(token: Token) -> str:

@@ -42,7 +42,25 @@ def normalise(guard: object) -> Guard:
         return sympy.true if guard else sympy.false
     if not isinstance(guard, sympy.Basic):
         raise RewardMachineError(f"a guard must be a sympy Boolean formula, not {guard!r}")
+    if _is_normal(guard):
+        return guard  # most guards (all the DSL's) already are: rebuilding costs sympy time
     return _normalise(guard)
+
+
+_NORMAL = (boolalg.Not, boolalg.And, boolalg.Or, boolalg.Implies)
+
+
+def _is_normal(expr: sympy.Basic) -> bool:
+    stack = [expr]
+    while stack:
+        e = stack.pop()
+        if e is sympy.true or e is sympy.false or isinstance(e, sympy.Symbol):
+            continue
+        if isinstance(e, _NORMAL) or (isinstance(e, boolalg.Equivalent) and len(e.args) == 2):
+            stack.extend(e.args)
+            continue
+        return False
+    return True
 
 
 def _normalise(expr: sympy.Basic) -> Guard:
@@ -108,9 +126,11 @@ def _evaluate(expr: sympy.Basic, valuation: Valuation) -> bool:
 class ValuationSpace:
     """All valuations of ``propositions`` allowed by ``assume``, for exact checks.
 
-    With few propositions every guard becomes a truth table (one bit per valuation);
-    with many, questions go to sympy's SAT solver. Either way ``witness`` returns a
-    valuation satisfying a formula, or ``None``.
+    With few propositions every guard becomes a truth table, packed eight valuations to
+    a byte (valuation ``code`` is bit ``code % 8`` of byte ``code // 8``; ``&``, ``|``
+    and ``~`` combine tables); with many, questions go to sympy's SAT solver. Either way
+    ``witness`` returns a valuation satisfying a formula, or ``None``. The bits past the
+    last valuation are never allowed (the assume table has them off).
     """
 
     def __init__(self, propositions: Sequence[str], assume: Guard) -> None:
@@ -120,35 +140,42 @@ class ValuationSpace:
         if self.tabulated:
             n = len(self.propositions)
             codes = np.arange(2**n, dtype=np.int64)
-            self._columns = {
-                p: ((codes >> i) & 1).astype(bool) for i, p in enumerate(self.propositions)
-            }
             self._size = 2**n
-            self._assume_table = self.table(assume)
+            self._columns = {
+                p: self._pack(((codes >> i) & 1).astype(bool))
+                for i, p in enumerate(self.propositions)
+            }
+            self._bytes = len(self._pack(np.zeros(self._size, dtype=bool)))
+            self._assume_table = self.table(assume) & self._pack(np.ones(self._size, dtype=bool))
 
-    def table(self, guard: Guard) -> NDArray[np.bool_]:
-        """The truth table of ``guard`` over every valuation (not restricted by assume)."""
+    @staticmethod
+    def _pack(bits: NDArray[np.bool_]) -> NDArray[np.uint8]:
+        return np.packbits(bits, bitorder="little")
+
+    def table(self, guard: Guard) -> NDArray[np.uint8]:
+        """The packed truth table of ``guard`` over every valuation (not restricted by
+        assume)."""
         return self._table(guard)
 
-    def _table(self, expr: sympy.Basic) -> NDArray[np.bool_]:
+    def _table(self, expr: sympy.Basic) -> NDArray[np.uint8]:
         if expr is sympy.true:
-            return np.ones(self._size, dtype=bool)
+            return np.full(self._bytes, 255, dtype=np.uint8)
         if expr is sympy.false:
-            return np.zeros(self._size, dtype=bool)
+            return np.zeros(self._bytes, dtype=np.uint8)
         if isinstance(expr, sympy.Symbol):
             return self._columns[str(expr)]
         parts = [self._table(a) for a in expr.args]
-        result: NDArray[np.bool_]
+        result: NDArray[np.uint8]
         if isinstance(expr, boolalg.Not):
             result = ~parts[0]
         elif isinstance(expr, boolalg.And):
-            result = np.logical_and.reduce(parts)
+            result = np.bitwise_and.reduce(parts)
         elif isinstance(expr, boolalg.Or):
-            result = np.logical_or.reduce(parts)
+            result = np.bitwise_or.reduce(parts)
         elif isinstance(expr, boolalg.Implies):
             result = ~parts[0] | parts[1]
         elif isinstance(expr, boolalg.Equivalent):
-            result = np.logical_and.reduce([p == parts[0] for p in parts[1:]])
+            result = np.bitwise_and.reduce([~(p ^ parts[0]) for p in parts[1:]])
         else:
             raise RewardMachineError(f"cannot tabulate {expr}")
         return result
@@ -159,21 +186,35 @@ class ValuationSpace:
     def witness(self, guard: Guard) -> Valuation | None:
         """A valuation allowed by ``assume`` that satisfies ``guard``, or ``None``."""
         if self.tabulated:
-            hits = np.flatnonzero(self._assume_table & self.table(guard))
-            return self._valuation(int(hits[0])) if hits.size else None
+            return self.witness_of_table(self.table(guard))
         model = sympy.satisfiable(sympy.And(self.assume, guard))
         if not model:
             return None
         return frozenset(str(s) for s, v in model.items() if v and str(s) in self.propositions)
 
-    def witness_of_table(self, table: NDArray[np.bool_]) -> Valuation | None:
-        hits = np.flatnonzero(self._assume_table & table)
-        return self._valuation(int(hits[0])) if hits.size else None
+    def witness_of_table(self, table: NDArray[np.uint8]) -> Valuation | None:
+        """The allowed valuation of smallest code in ``table``, or ``None``."""
+        allowed = self._assume_table & table
+        hits = np.flatnonzero(allowed)
+        if not hits.size:
+            return None
+        byte = int(allowed[hits[0]])
+        return self._valuation(8 * int(hits[0]) + (byte & -byte).bit_length() - 1)
+
+    def overlapping(self, tables: Sequence[NDArray[np.uint8]]) -> bool:
+        """Whether some allowed valuation lies in two of ``tables``."""
+        seen = np.zeros(self._bytes, dtype=np.uint8)
+        twice = np.zeros(self._bytes, dtype=np.uint8)
+        for t in tables:
+            twice |= seen & t
+            seen |= t
+        return bool(np.any(twice & self._assume_table))
 
     def all(self) -> Iterator[Valuation]:
         """Every valuation allowed by ``assume`` (2^|P| of them at most)."""
         if self.tabulated:
-            for code in np.flatnonzero(self._assume_table):
+            allowed = np.unpackbits(self._assume_table, bitorder="little")[: self._size]
+            for code in np.flatnonzero(allowed):
                 yield self._valuation(int(code))
             return
         for bits in itertools.product((False, True), repeat=len(self.propositions)):

@@ -68,6 +68,15 @@ BAD_INPUTS = [
     ("initial s\ns -> s : else\ns -> s : else\n", "already has an 'else'", 3, 10),
     ("initial s\ns -> s : a / 1e999\n", "not a finite number", 2, 14),
     ('initial "s\n', "unexpected character", 1, 9),
+    ('initial s\ns -> "" : true\n', "a state name cannot be empty", 2, 6),
+    ('states a, ""\ninitial a\n', "a state name cannot be empty", 1, 11),
+    (
+        "initial s\ns -> s : a & (" + "(" * 200 + "a" + ")" * 201 + "\n",
+        "nested too deeply",
+        2,
+        114,
+    ),
+    ("initial s\ns -> s : " + "!" * 300 + "a\n", "nested too deeply", 2, 110),
     ("initial s\naccept {}\n", "unexpected '}'", 2, 9),
     ("initial s\ns -> s : a / x\n", "expected a number", 2, 14),
 ]
