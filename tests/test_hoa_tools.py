@@ -273,3 +273,44 @@ def test_many_edges_per_state_are_all_read() -> None:
         for bits in itertools.product((0, 1), repeat=3)
     ]
     assert all(automaton.accepts(Lasso([], [x])) for x in letters)
+
+
+SPOT_SPLIT = """HOA: v1
+name: "GFa & GFb"
+States: 3
+Start: 0
+AP: 2 "a" "b"
+acc-name:
+generalized-Buchi 2
+Acceptance:
+2 Inf(0)&Inf(1)
+properties: trans-labels explicit-labels trans-acc complete
+properties: deterministic
+spot-state-player: 0 1 1
+controllable-AP: 1
+--BODY--
+State: 0
+[!0] 1
+[0] 2
+State: 1
+[!1] 0
+[1] 0 {1}
+State: 2
+[!1] 0 {0}
+[1] 0 {0 1}
+--END--
+"""
+
+
+@given(lassos)
+def test_a_translator_file_with_headers_over_lines_and_tool_headers(word: Lasso) -> None:
+    automaton = read_hoa(SPOT_SPLIT)
+    assert isinstance(automaton, DeterministicOmegaAutomaton)
+    # a is read at even positions, b at odd ones; both infinitely often. Two rounds of
+    # the cycle see every (letter, parity) pair that recurs.
+    start = len(word.prefix)
+    rounds = list(word.cycle) * 2
+    evens = [s for i, s in enumerate(rounds) if (start + i) % 2 == 0]
+    odds = [s for i, s in enumerate(rounds) if (start + i) % 2 == 1]
+    expected = any("a" in s for s in evens) and any("b" in s for s in odds)
+    assert automaton.accepts(word) == expected
