@@ -184,9 +184,12 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         "learner": args.learner,
         "dqn": dataclasses.asdict(config),
     }
+    restart = False
     if args.resume:
-        if not (out / "checkpoint.pt").exists():
-            parser.error(f"--resume: no checkpoint in {out}")
+        if not (out / "settings.json").exists():
+            parser.error(f"--resume: {out} holds no run (no settings.json)")
+        # Stopped before its first checkpoint: nothing was kept, so the run starts again.
+        restart = not (out / "checkpoint.pt").exists()
         try:
             saved = json.loads((out / "settings.json").read_text())
             settings = saved
@@ -216,7 +219,11 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         except OSError as error:
             parser.error(f"--out {out}: {error.strerror}")
         (out / "settings.json").write_text(json.dumps(settings, indent=2))
-    return run_training(out, settings, config, args.minutes, resume=args.resume)
+    if restart:
+        for name in (*RUN_FILES[1:], "application_model.npz", "memory_stats.json"):
+            (out / name).unlink(missing_ok=True)
+        print(f"{out} has no checkpoint yet: its run starts again from episode 0")
+    return run_training(out, settings, config, args.minutes, resume=args.resume and not restart)
 
 
 def run_training(
@@ -527,8 +534,12 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
 
 
 def train_cli() -> None:
-    sys.exit(train_main())
+    from gantry._cli import run
+
+    run(train_main)
 
 
 def eval_cli() -> None:
-    sys.exit(eval_main())
+    from gantry._cli import run
+
+    run(eval_main)

@@ -574,12 +574,40 @@ class Trainer:
         self.first_fill_recorded = state["first_fill_recorded"]
         self.rng.setstate(state["random"])
         self.np_rng.bit_generator.state = state["numpy"]
+        lines = self._kept_metrics()
         log = self.out / "metrics.jsonl"
-        if log.exists():
-            lines = log.read_text(encoding="utf-8").splitlines()[: self.episode]
-            tmp = log.with_suffix(".jsonl.tmp")
-            tmp.write_text("".join(line + "\n" for line in lines), encoding="utf-8")
-            tmp.replace(log)
+        tmp = log.with_suffix(".jsonl.tmp")
+        tmp.write_text("".join(line + "\n" for line in lines), encoding="utf-8")
+        tmp.replace(log)
+
+    def _kept_metrics(self) -> list[str]:
+        """The lines of metrics.jsonl up to the checkpoint, each checked to be the record
+        of its episode (the lines after it, written after the checkpoint, are cut)."""
+        log = self.out / "metrics.jsonl"
+        if not log.exists():
+            if self.episode:
+                raise ValueError(
+                    f"{log} is missing, but the checkpoint is at episode {self.episode}"
+                )
+            return []
+        lines = log.read_text(encoding="utf-8").split("\n")[: self.episode]
+        if len(lines) < self.episode or (lines and lines[-1] == "" and self.episode):
+            held = len([line for line in lines if line])
+            raise ValueError(
+                f"{log} holds {held} episode records, but the checkpoint is at episode "
+                f"{self.episode}: the records of the episodes in between are missing"
+            )
+        for i, line in enumerate(lines):
+            try:
+                record = json.loads(line)
+            except json.JSONDecodeError:
+                record = None
+            if not isinstance(record, dict) or record.get("episode") != i:
+                raise ValueError(
+                    f"{log}, line {i + 1}: not the record of episode {i} "
+                    f"({line[:40]!r}); the log before the checkpoint is damaged"
+                )
+        return lines
 
 
 def _default_throughput(infos: list[dict[str, Any]], duration: float) -> float:

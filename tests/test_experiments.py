@@ -1,5 +1,6 @@
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -172,6 +173,29 @@ def test_resume_refuses_a_broken_checkpoint(
     (out / "checkpoint.pt").write_bytes(content)
     assert train_main(["--episodes", "2", "--out", str(out), "--resume"]) == 2
     assert "cannot resume" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (lambda text: "", "holds 0 episode records, but the checkpoint is at episode 2"),
+        (lambda text: text.replace('"episode": 0', '"episode": 7'), "line 1: not the record"),
+        (lambda text: "{garbage\n" + text.split("\n", 1)[1], "line 1: not the record"),
+        (lambda text: text.split("\n", 1)[0] + "\n", "holds 1 episode records"),
+    ],
+)
+def test_resume_checks_every_metrics_line_it_keeps(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], damage: Any, message: str
+) -> None:
+    out = tmp_path / "run"
+    assert train_main(["--episodes", "2", "--out", str(out)]) == 0
+    log = out / "metrics.jsonl"
+    log.write_text(damage(log.read_text()))
+    assert train_main(["--episodes", "3", "--out", str(out), "--resume"]) == 2
+    assert message in capsys.readouterr().err
+    log.unlink()
+    assert train_main(["--episodes", "3", "--out", str(out), "--resume"]) == 2
+    assert "metrics.jsonl is missing" in capsys.readouterr().err
 
 
 def test_resume_refuses_options_that_would_change_the_run(

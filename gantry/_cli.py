@@ -1,0 +1,22 @@
+"""The console entry points' shared ending: exit codes instead of tracebacks."""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable
+
+
+def run(main: Callable[[], int]) -> None:
+    """Exit with ``main()``'s code; Ctrl-C is exit 130 with one line, and a reader that
+    closes the pipe (``gantry-sim ... | head -1``) ends the command quietly."""
+    try:
+        code = main()
+        sys.stdout.flush()
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        code = 130
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 1
+    sys.exit(code)
