@@ -88,17 +88,37 @@ def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
 
     out.mkdir(parents=True, exist_ok=True)
     written = []
+    # one colour per run in every figure, for both of its smoothings
+    colour = {run: f"C{i % 10}" for i, run in enumerate(runs)}
     for x_key, x_label, name in (
         ("episode", "episode", "throughput_vs_episodes.png"),
         ("memory_fills", "filled replay memories", "throughput_vs_memory_fills.png"),
         ("actions_total", "observed actions", "throughput_vs_actions.png"),
     ):
         fig, ax = plt.subplots(figsize=(8, 4.5))
+        every_x: list[float] = []
         for run, rows in runs.items():
             x = [r[x_key] for r in rows]
+            every_x += x
             y = [r["throughput"] for r in rows]
-            ax.plot(x, exponential_smoothing(y), label=f"{run} (exp. smoothing 0.005)")
-            ax.plot(x, triangular(y), linestyle=":", label=f"{run} (triangular, 250)")
+            window = min(TRIANGULAR_WINDOW, max(2, len(y) // 4))
+            marker = "o" if len(y) < SHORT_RUN else None
+            ax.plot(
+                x,
+                exponential_smoothing(y),
+                color=colour[run],
+                marker=marker,
+                label=f"{run} (exp. smoothing 0.005)",
+            )
+            ax.plot(
+                x,
+                triangular(y, window),
+                color=colour[run],
+                linestyle=":",
+                label=f"{run} (triangular, {window})",
+            )
+        _readable_x(ax, every_x)
+        ax.set_title(f"Training throughput against {x_label}")
         ax.set_xlabel(x_label)
         ax.set_ylabel("throughput per hour")
         ax.legend(fontsize=7)
@@ -106,13 +126,24 @@ def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
         fig.savefig(out / name, dpi=120)
         plt.close(fig)
         written.append(out / name)
-    for key, label, name in (
-        ("epsilon", "epsilon", "epsilon.png"),
-        ("duration", "simulated episode duration (s)", "episode_duration.png"),
+    for key, label, name, title in (
+        ("epsilon", "epsilon", "epsilon.png", "Exploration rate epsilon"),
+        (
+            "duration",
+            "simulated episode duration (s)",
+            "episode_duration.png",
+            "Simulated duration of each episode",
+        ),
     ):
         fig, ax = plt.subplots(figsize=(8, 4))
+        every_x = []
         for run, rows in runs.items():
-            ax.plot([r["episode"] for r in rows], [r[key] for r in rows], label=run)
+            x = [r["episode"] for r in rows]
+            every_x += x
+            marker = "o" if len(x) < SHORT_RUN else None
+            ax.plot(x, [r[key] for r in rows], color=colour[run], marker=marker, label=run)
+        _readable_x(ax, every_x)
+        ax.set_title(title)
         ax.set_xlabel("episode")
         ax.set_ylabel(label)
         ax.legend(fontsize=7)
@@ -122,6 +153,19 @@ def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
         written.append(out / name)
     written += plot_q_values(runs, out)
     return written
+
+
+#: The thesis's triangular window, in episodes (shorter runs get a quarter of their length).
+TRIANGULAR_WINDOW = 250
+#: Runs with fewer episodes than this are drawn with a marker at each episode.
+SHORT_RUN = 50
+
+
+def _readable_x(ax: Any, x: Sequence[float]) -> None:
+    """A run whose x values are all one (a single episode, a memory never filled) gets a
+    visible axis instead of a collapsed one."""
+    if x and min(x) == max(x):
+        ax.set_xlim(min(x) - 1, max(x) + 1)
 
 
 def _slug(text: str) -> str:

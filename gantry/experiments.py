@@ -4,7 +4,6 @@ experiment code that joins ``gantry``, ``rewardmachines`` and ``rl``."""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import itertools
 import json
@@ -20,17 +19,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gantry.cell import GRIPPER_NAMES, CellState, GantryCell, action_names
+from gantry.commands import APPROACHES, eval_parser, train_parser
 from gantry.config import CellConfig
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
 from gantry.evaluation import Baseline, EpisodeResult, EvalPolicy, compare, play, summary
 from gantry.labelling import GantryLabelling
+from gantry.progress import Progress
 from rewardmachines import builtin
 from rl import DQNConfig, RewardMachineEnv
 from rl.dqn import PRESETS, TrainingDiverged, load_model
 from rl.seeds import episode_seed, episode_seeds
 
-APPROACHES = ("adjusted", "original", "basic")
 #: What torch.load, pickle and json raise on a truncated, empty or foreign file.
 UNREADABLE = (OSError, ValueError, KeyError, TypeError, RuntimeError, EOFError, UnpicklingError)
 #: The options that define a run, which --resume takes from its settings.json.
@@ -107,41 +107,7 @@ def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
 
 
 def train_main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="gantry-train", description="Train an approach on the cell.", allow_abbrev=False
-    )
-    parser.add_argument("--approach", choices=APPROACHES, default="adjusted")
-    parser.add_argument(
-        "--preset",
-        default="thesis",
-        help="adjusted: thesis or fast; original: thesis, origRM1 or origRM2; "
-        "basic: thesis or basicModel2",
-    )
-    parser.add_argument("--crm", choices=["thesis", "exact"], default="thesis")
-    budget = parser.add_mutually_exclusive_group()
-    budget.add_argument("--episodes", type=int)
-    budget.add_argument("--minutes", type=float, help="stop after this much wall-clock time")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--double-dqn", action="store_true")
-    parser.add_argument(
-        "--select",
-        choices=["review", "evaluate"],
-        help="model selection: the thesis's review of training episodes, or the greedy "
-        "policy on fixed review episodes (default: the preset's)",
-    )
-    parser.add_argument(
-        "--learner",
-        choices=["dqn", "tabular"],
-        default="dqn",
-        help="tabular: SMDP Q-learning on the cell's finite observations (adjusted only)",
-    )
-    parser.add_argument("--out", required=True)
-    parser.add_argument(
-        "--resume",
-        action="store_true",
-        help="continue from --out's checkpoint, with its settings (a new --episodes or "
-        "--minutes may extend it)",
-    )
+    parser = train_parser()
     args = parser.parse_args(argv)
     given = [
         o
@@ -164,6 +130,8 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--minutes must be a positive number, not {args.minutes}")
     if args.seed < 0:
         parser.error(f"--seed must be non-negative, not {args.seed}")
+    if args.tensorboard and (problem := tensorboard_missing()) is not None:
+        parser.error(problem)
     out = Path(args.out)
     preset = DQNConfig.preset(args.approach, args.preset)
     if args.learner == "tabular":
@@ -223,7 +191,14 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         for name in (*RUN_FILES[1:], "application_model.npz", "memory_stats.json"):
             (out / name).unlink(missing_ok=True)
         print(f"{out} has no checkpoint yet: its run starts again from episode 0")
-    return run_training(out, settings, config, args.minutes, resume=args.resume and not restart)
+    return run_training(
+        out,
+        settings,
+        config,
+        args.minutes,
+        resume=args.resume and not restart,
+        tensorboard=args.tensorboard,
+    )
 
 
 def run_training(
@@ -233,10 +208,12 @@ def run_training(
     minutes: float | None = None,
     resume: bool = False,
     every: int = 10,
+    tensorboard: bool = False,
 ) -> int:
     """Train the run that ``settings`` (as in settings.json) and ``config`` describe in
-    ``out``, for ``config.episodes`` or ``minutes``; prints a line every ``every``
-    episodes (0: none). Returns the exit code."""
+    ``out``, for ``config.episodes`` or ``minutes``: a progress bar on a terminal, else
+    a line every ``every`` episodes (0: neither); with ``tensorboard``, the episodes'
+    figures also go to ``out/tensorboard``. Returns the exit code."""
     from rl.dqn import Trainer
     from rl.qlearning import TabularTrainer
 
@@ -252,22 +229,44 @@ def run_training(
             print(f"error: {out}: cannot resume: {error}", file=sys.stderr)
             return 2
     deadline = time.monotonic() + minutes * 60 if minutes else None
-    started = time.monotonic()
+    started = last_tick = time.monotonic()
     reviewed: list[float] = []
+    # by episodes, or by seconds when a wall-clock budget ends the run
+    progress = Progress(
+        minutes * 60 if minutes else config.episodes - trainer.episode,
+        unit="s" if minutes else "episode",
+        description=out.name,
+        every=every,
+    )
+    board = _tensorboard(out, trainer.episode) if tensorboard else None
 
     def report(record: dict[str, Any]) -> None:
-        if deadline is not None and time.monotonic() >= deadline:
+        nonlocal last_tick
+        now = time.monotonic()
+        if deadline is not None and now >= deadline:
             trainer.stop_requested = True
         if "review_throughput" in record:
             reviewed.append(record["review_throughput"])
-        if every and (record["episode"] % every == 0 or trainer.stop_requested):
-            print(
+        if board is not None:
+            for key in ("throughput", "return", "epsilon", "loss", "errors", "review_throughput"):
+                if isinstance(record.get(key), int | float):
+                    board.add_scalar(f"train/{key}", record[key], record["episode"])
+        progress.update(
+            now - last_tick if minutes else 1,
+            line=lambda: (
                 f"episode {record['episode']:5d}  throughput {record['throughput']:6.1f}/h  "
                 + (f"review {reviewed[-1]:6.1f}/h (best {max(reviewed):.1f})  " if reviewed else "")
                 + f"epsilon {record['epsilon']:.3f}  experiences {record['experiences_total']:,}  "
-                f"{time.monotonic() - started:6.0f} s",
-                flush=True,
-            )
+                f"{now - started:6.0f} s"
+            ),
+            postfix={
+                "episode": record["episode"],
+                "throughput": f"{record['throughput']:.1f}/h",
+                "epsilon": f"{record['epsilon']:.3f}",
+            },
+            last=trainer.stop_requested,
+        )
+        last_tick = now
 
     try:
         trainer.train(on_episode=report)
@@ -277,9 +276,30 @@ def run_training(
     except KeyboardInterrupt:
         print(f"\naborted: {out} keeps its last checkpoint", file=sys.stderr)
         return 130
+    finally:
+        progress.close()
+        if board is not None:
+            board.close()
     if every:
         print(f"stopped after episode {trainer.episode}; application model and checkpoint in {out}")
     return 0
+
+
+def _tensorboard(out: Path, episode: int) -> Any:
+    """A TensorBoard writer in ``out/tensorboard``; events past ``episode`` (written after
+    the checkpoint a resumed run starts from) are dropped."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    return SummaryWriter(log_dir=str(out / "tensorboard"), purge_step=episode or None)
+
+
+def tensorboard_missing() -> str | None:
+    """Why ``--tensorboard`` cannot work here, or ``None``."""
+    import importlib.util
+
+    if importlib.util.find_spec("tensorboard") is None:
+        return "--tensorboard needs the optional extra: pip install 'omega-rm[tensorboard]'"
+    return None
 
 
 # ====================================================================== evaluation
@@ -335,19 +355,28 @@ def evaluate(
     episodes: int = 100,
     long_hours: float = 10.0,
     agent: LearnedPolicy | None = None,
+    show_progress: bool = False,
 ) -> dict[str, Any]:
     """The agent (default: the run's, loaded from ``out``) and the baselines on the same
-    validation episodes and long runs."""
+    validation episodes and long runs (with a progress bar on a terminal if asked)."""
     agent = agent or LearnedPolicy(out)
     policies: dict[str, EvalPolicy] = {"agent": agent}
     policies.update({name: Baseline(name) for name in BASELINES})
+    # simulated hours: the validation episodes, the two long runs, the cycle, the scenarios
+    total = len(policies) * (episodes / 3 + 2 * long_hours) + 3 + 3
+    progress = Progress(
+        total, unit="h", description=f"evaluating {out.name}", every=int(show_progress)
+    )
     results: dict[str, Any] = {"approach": agent.approach, "learner": agent.learner}
     seeds = episode_seeds("validation", episodes)
     config = CellConfig()
     validation: dict[str, list[EpisodeResult]] = {}
     for name, policy in policies.items():
         env = policy.make_env(config)
-        validation[name] = [play(policy, config, seed, env) for seed in seeds]
+        validation[name] = []
+        for seed in seeds:
+            validation[name].append(play(policy, config, seed, env))
+            progress.update(1 / 3)
     results["episodes"] = {name: summary(r) for name, r in validation.items()}
     results["paired"] = compare(validation, against=("greedy", "optimal-cycle"))["agent"]
     results["long_run"] = {}
@@ -358,6 +387,7 @@ def evaluate(
         for name, policy in policies.items():
             env = policy.make_env(long)
             r = play(policy, long, seed, env)
+            progress.update(long_hours)
             row[name] = {"throughput": r.throughput, "errors": r.errors}
             if name == "agent" and isinstance(env, RewardMachineEnv):
                 meets, inf = env.meets_muller_condition()
@@ -373,10 +403,12 @@ def evaluate(
     trace = list(env.trace[1:]) if isinstance(env, RewardMachineEnv) else []
     results["cycle"] = _cycle_lengths(env, list(run.actions_taken), trace)
     results["cycle"]["throughput"] = run.throughput
-    results["scenarios"] = {
-        name: _scenario(agent, stations)
-        for name, stations in (("A fails", (0,)), ("B fails", (1,)), ("both fail", (0, 1)))
-    }
+    progress.update(3)
+    results["scenarios"] = {}
+    for name, stations in (("A fails", (0,)), ("B fails", (1,)), ("both fail", (0, 1))):
+        results["scenarios"][name] = _scenario(agent, stations)
+        progress.update(1)
+    progress.close()
     return results
 
 
@@ -455,14 +487,7 @@ def _refresh(env: gym.Env[Any, int]) -> np.ndarray[Any, Any]:
 
 
 def eval_main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="gantry-eval",
-        description="Evaluate a trained application model beside the baselines, on the same "
-        "episodes.",
-    )
-    parser.add_argument("dir")
-    parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--hours", type=float, default=10.0)
+    parser = eval_parser()
     args = parser.parse_args(argv)
     if args.episodes < 2:
         parser.error(
@@ -480,7 +505,7 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     except UNREADABLE as error:
         print(f"error: {out}: cannot load the trained run: {error}", file=sys.stderr)
         return 2
-    results = evaluate(out, args.episodes, args.hours, agent)
+    results = evaluate(out, args.episodes, args.hours, agent, show_progress=True)
     (out / "evaluation.json").write_text(json.dumps(results, indent=2))
     print(report_text(out, results))
     return 0
@@ -533,13 +558,4 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def train_cli() -> None:
-    from gantry._cli import run
-
-    run(train_main)
-
-
-def eval_cli() -> None:
-    from gantry._cli import run
-
-    run(eval_main)
+__all__ = ["APPROACHES", "eval_main", "train_main"]

@@ -5,13 +5,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import statistics
-import sys
-import time
 from collections.abc import Sequence
 
 from gantry.config import CellConfig, ConfigError
 from gantry.evaluation import Baseline, EpisodeResult, paired, play
 from gantry.policies import POLICIES
+from gantry.progress import Progress
 from rl.seeds import Stream, episode_seeds
 
 
@@ -30,30 +29,6 @@ def summarise(episodes: Sequence[EpisodeResult]) -> dict[str, tuple[float, float
         "errors per episode": mean_sd([float(e.errors) for e in episodes]),
         "failures per episode": mean_sd([float(e.failures) for e in episodes]),
     }
-
-
-class _Progress:
-    """A one-line progress bar on stderr, shown only when the run takes a while."""
-
-    def __init__(self, total: int) -> None:
-        self.total, self.start, self.shown = total, time.monotonic(), False
-
-    def update(self, done: int, throughput: float) -> None:
-        elapsed = time.monotonic() - self.start
-        if elapsed < 1.0 or not sys.stderr.isatty():
-            return
-        width = 30
-        filled = int(width * done / self.total)
-        sys.stderr.write(
-            f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{self.total} episodes, "
-            f"mean throughput {throughput:6.1f}/h"
-        )
-        sys.stderr.flush()
-        self.shown = True
-
-    def close(self) -> None:
-        if self.shown:
-            sys.stderr.write("\n")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -114,11 +89,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     failures = "on" if config.failures else "off"
     results: dict[str, list[EpisodeResult]] = {}
     for name in policies:
-        progress = _Progress(args.episodes)
+        progress = Progress(args.episodes, unit="episode", description=name, every=1)
         episodes: list[EpisodeResult] = []
-        for i, seed in enumerate(seeds):
+        for seed in seeds:
             episodes.append(run_episode(config, name, seed))
-            progress.update(i + 1, statistics.fmean(e.throughput for e in episodes))
+            mean = statistics.fmean(e.throughput for e in episodes)
+            progress.update(postfix={"throughput": f"{mean:.1f}/h"})
         progress.close()
         results[name] = episodes
         print(

@@ -8,12 +8,14 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from automata import AutomatonError, Lasso, NondeterminismError
-from rewardmachines.checks import CheckReport, check
-from rewardmachines.errors import DSLError, RewardMachineError
-from rewardmachines.machine import RewardMachine
-from rewardmachines.words import format_valuation_word, parse_valuation_word
+# The commands import the reward-machine layer (sympy, networkx) only once their
+# arguments are parsed, so that --help answers at once.
+if TYPE_CHECKING:
+    from automata import Lasso
+    from rewardmachines.checks import CheckReport
+    from rewardmachines.machine import RewardMachine
 
 EXIT_OK, EXIT_FAILED, EXIT_UNREADABLE = 0, 1, 2
 
@@ -36,6 +38,8 @@ def load_machine(path: str, fmt: str) -> RewardMachine:
 
 
 def _report_error(error: Exception) -> None:
+    from rewardmachines.errors import DSLError
+
     print(f"error: {error}", file=sys.stderr)
     if isinstance(error, DSLError) and error.excerpt():
         print(error.excerpt(), file=sys.stderr)
@@ -55,6 +59,9 @@ def decide_word(
     machine: RewardMachine, word: tuple[frozenset[str], ...] | Lasso
 ) -> dict[str, object]:
     """Run ``word`` and decide its acceptance (thesis 8.2)."""
+    from automata import Lasso, NondeterminismError
+    from rewardmachines.words import format_valuation_word
+
     base: dict[str, object] = {
         "word": format_valuation_word(word),
         "kind": "lasso" if isinstance(word, Lasso) else "finite",
@@ -77,6 +84,8 @@ def _decide(
     base: dict[str, object],
     falls_off: dict[str, object],
 ) -> dict[str, object]:
+    from automata import Lasso
+
     if isinstance(word, Lasso):
         run = machine.lasso_run(word)
         if run is None:
@@ -153,6 +162,10 @@ def rm_check(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--format", choices=["auto", "dsl", "reference"], default="auto")
     args = parser.parse_args(argv)
+    from automata import AutomatonError
+    from rewardmachines.checks import check
+    from rewardmachines.words import parse_valuation_word
+
     try:
         machine = load_machine(args.machine, args.format)
         word = (
@@ -189,6 +202,8 @@ def rm_render(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--full-labels", action="store_true", help="show whole guard formulas")
     parser.add_argument("--format", choices=["auto", "dsl", "reference"], default="auto")
     args = parser.parse_args(argv)
+    from automata import AutomatonError
+
     try:
         from rewardmachines.render import render
 
@@ -211,7 +226,11 @@ def _entry(function: object) -> None:
         # The reader closed the pipe (`rm-check --json m.rm | head -1`): stop quietly.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = 1
-    except RewardMachineError as error:  # pragma: no cover - defensive
+    except Exception as error:  # pragma: no cover - defensive
+        from rewardmachines.errors import RewardMachineError
+
+        if not isinstance(error, RewardMachineError):
+            raise
         _report_error(error)
         code = EXIT_UNREADABLE
     sys.exit(code)

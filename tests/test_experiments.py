@@ -271,3 +271,37 @@ def test_sigterm_stops_training_with_a_checkpoint(tmp_path: Path) -> None:
     assert (out / "checkpoint.pt").exists() and episodes >= 2
     assert train_main(["--episodes", str(episodes + 1), "--out", str(out), "--resume"]) == 0
     assert len(metrics.read_text().splitlines()) == episodes + 1
+
+
+def test_compare_figures_of_a_one_episode_run_have_titles_and_a_visible_axis(
+    tmp_path: Path,
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    import gantry.compare as compare
+
+    out = tmp_path / "one"
+    assert train_main(["--episodes", "1", "--out", str(out)]) == 0
+    figures: list[Figure] = []
+    real_savefig = Figure.savefig
+
+    def keep(self: Figure, *args: Any, **kwargs: Any) -> None:
+        figures.append(self)
+        real_savefig(self, *args, **kwargs)
+
+    Figure.savefig = keep  # type: ignore[method-assign]
+    try:
+        compare.plot(compare.read_runs([str(out)]), tmp_path / "plots")
+    finally:
+        Figure.savefig = real_savefig  # type: ignore[method-assign]
+    throughput = [f for f in figures if "throughput against" in f.axes[0].get_title()]
+    assert len(throughput) == 3
+    for figure in throughput:
+        ax = figure.axes[0]
+        low, high = ax.get_xlim()
+        assert high - low >= 2  # not collapsed onto the single episode
+        lines = ax.get_lines()
+        assert len({line.get_color() for line in lines}) == 1  # one colour for the run

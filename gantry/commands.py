@@ -1,0 +1,84 @@
+"""The parsers and console entry points of ``gantry-train`` and ``gantry-eval``.
+
+Built with argparse alone: ``--help`` and usage errors answer before numpy, torch,
+sympy or the simulator are imported (:mod:`gantry.experiments` does the work).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+APPROACHES = ("adjusted", "original", "basic")
+
+
+def train_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gantry-train", description="Train an approach on the cell.", allow_abbrev=False
+    )
+    parser.add_argument("--approach", choices=APPROACHES, default="adjusted")
+    parser.add_argument(
+        "--preset",
+        default="thesis",
+        help="adjusted: thesis or fast; original: thesis, origRM1 or origRM2; "
+        "basic: thesis or basicModel2",
+    )
+    parser.add_argument("--crm", choices=["thesis", "exact"], default="thesis")
+    budget = parser.add_mutually_exclusive_group()
+    budget.add_argument("--episodes", type=int)
+    budget.add_argument("--minutes", type=float, help="stop after this much wall-clock time")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--double-dqn", action="store_true")
+    parser.add_argument(
+        "--select",
+        choices=["review", "evaluate"],
+        help="model selection: the thesis's review of training episodes, or the greedy "
+        "policy on fixed review episodes (default: the preset's)",
+    )
+    parser.add_argument(
+        "--learner",
+        choices=["dqn", "tabular"],
+        default="dqn",
+        help="tabular: SMDP Q-learning on the cell's finite observations (adjusted only)",
+    )
+    parser.add_argument("--out", required=True)
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from --out's checkpoint, with its settings (a new --episodes or "
+        "--minutes may extend it)",
+    )
+    parser.add_argument(
+        "--tensorboard",
+        action="store_true",
+        help="also log each episode to OUT/tensorboard (needs omega-rm[tensorboard]); "
+        "metrics.jsonl stays the record",
+    )
+    return parser
+
+
+def eval_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gantry-eval",
+        description="Evaluate a trained application model beside the baselines, on the same "
+        "episodes.",
+    )
+    parser.add_argument("dir")
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--hours", type=float, default=10.0)
+    return parser
+
+
+def train_cli() -> None:
+    train_parser().parse_args()  # --help and usage errors end here, at once
+    from gantry._cli import run
+    from gantry.experiments import train_main
+
+    run(train_main)
+
+
+def eval_cli() -> None:
+    eval_parser().parse_args()
+    from gantry._cli import run
+    from gantry.experiments import eval_main
+
+    run(eval_main)
