@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from collections.abc import Callable
 
@@ -19,4 +20,7 @@ def run(main: Callable[[], int]) -> None:
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = 1
+    # The work is done (or given up); a Ctrl-C during the interpreter's shutdown would
+    # only print a traceback from some library's exit hook.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.exit(code)

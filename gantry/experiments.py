@@ -174,11 +174,12 @@ def train_main(argv: Sequence[str] | None = None) -> int:
             parser.error(f"--out {out} is a file, not a folder")
         held = [f for f in RUN_FILES if (out / f).exists()]
         if held:
-            hint = (
-                "pass --resume to continue it"
-                if "checkpoint.pt" in held
-                else "it has no checkpoint to resume"
-            )
+            if "checkpoint.pt" in held:
+                hint = "pass --resume to continue it"
+            elif "settings.json" in held:
+                hint = "it has no checkpoint yet: pass --resume to start its run again"
+            else:
+                hint = "it has no settings.json to resume"
             parser.error(
                 f"{out} holds a run already ({', '.join(held)}); {hint}, or choose another --out"
             )
@@ -274,7 +275,12 @@ def run_training(
         print(f"error: {out}: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"\naborted: {out} keeps its last checkpoint", file=sys.stderr)
+        kept = (
+            "keeps its last checkpoint"
+            if (out / "checkpoint.pt").exists()
+            else "has no checkpoint yet (--resume starts it again)"
+        )
+        print(f"\naborted: {out} {kept}", file=sys.stderr)
         return 130
     finally:
         progress.close()

@@ -134,7 +134,7 @@ def test_a_run_folder_is_never_trained_into_anew(
     (out / "metrics.jsonl").write_text('{"episode": 0}\n')  # killed before its first checkpoint
     with pytest.raises(SystemExit):
         train_main(["--episodes", "1", "--out", str(out)])
-    assert "it has no checkpoint to resume" in capsys.readouterr().err
+    assert "it has no settings.json to resume" in capsys.readouterr().err
     assert (out / "metrics.jsonl").read_text() == '{"episode": 0}\n'
     afile = tmp_path / "file"
     afile.write_text("")
