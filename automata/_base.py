@@ -5,7 +5,12 @@ from __future__ import annotations
 from collections.abc import Hashable, Iterable, Mapping
 from typing import Any
 
-from automata.errors import InvalidArgumentError, InvalidStateError, InvalidSymbolError
+from automata.errors import (
+    AutomatonError,
+    InvalidArgumentError,
+    InvalidStateError,
+    InvalidSymbolError,
+)
 
 State = Hashable
 Symbol = Hashable
@@ -25,15 +30,19 @@ class Frozen:
         object.__setattr__(self, "_frozen", True)
 
 
-def collection(value: object, where: str) -> frozenset[Any]:
-    """``value`` as a frozenset, or an error naming ``where`` (a string is one name,
+def collection(
+    value: object, where: str, error: type[AutomatonError] = InvalidArgumentError
+) -> frozenset[Any]:
+    """``value`` as a frozenset, or ``error`` naming ``where`` (a string is one name,
     not a collection of its characters)."""
+    if isinstance(value, frozenset):
+        return value
     if isinstance(value, str | bytes) or not isinstance(value, Iterable):
-        raise InvalidArgumentError(f"{where} must be a collection, got {value!r}")
+        raise error(f"{where} must be a collection, got {value!r}")
     try:
         return frozenset(value)
     except TypeError:
-        raise InvalidArgumentError(f"{where}: every member must be hashable") from None
+        raise error(f"{where}: every member must be hashable") from None
 
 
 def state_collection(value: object, states: frozenset[State], where: str) -> frozenset[State]:

@@ -13,6 +13,7 @@ from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Literal
 
+from automata._base import collection
 from automata.errors import InvalidConditionError
 
 State = Hashable
@@ -21,14 +22,7 @@ _SetMapT = Callable[[StateSet], StateSet]
 
 
 def _fs(states: Iterable[State]) -> StateSet:
-    if isinstance(states, frozenset):
-        return states
-    if isinstance(states, str | bytes) or not isinstance(states, Iterable):
-        raise InvalidConditionError(f"expected a collection of states, got {states!r}")
-    try:
-        return frozenset(states)
-    except TypeError:
-        raise InvalidConditionError(f"states must be hashable: {states!r}") from None
+    return collection(states, "a set of states", InvalidConditionError)
 
 
 def _pairs(

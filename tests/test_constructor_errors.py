@@ -54,7 +54,7 @@ CASES: list[tuple[Callable[[], object], type[AutomatonError], str]] = [
     (lambda: Rabin(["qr"]), InvalidConditionError, "Rabin pair 0 must be a pair"),
     (lambda: Streett([{"q"}]), InvalidConditionError, "Streett pair 0"),
     (lambda: Rabin(3), InvalidConditionError, "Rabin pairs must be a collection"),  # type: ignore[arg-type]
-    (lambda: Buchi("q"), InvalidConditionError, "collection of states"),
+    (lambda: Buchi("q"), InvalidConditionError, "a set of states must be a collection"),
     (lambda: Muller(7), InvalidConditionError, "Muller table"),  # type: ignore[arg-type]
     (lambda: Parity([("q", 1)]), InvalidConditionError, "mapping"),  # type: ignore[arg-type]
     (lambda: EmersonLei("Inf(0)"), InvalidConditionError, "takes a Formula"),  # type: ignore[arg-type]
