@@ -79,11 +79,12 @@ class _OmegaAutomaton(Frozen):
         """States as nodes; each edge carries one symbol that takes it (``symbol``)."""
         # Built in a sorted order so that witnesses do not depend on hash seeds.
         states = sorted(self.states, key=sort_key)
-        symbols = sorted(self.alphabet, key=sort_key)
         g: nx.DiGraph[State] = nx.DiGraph()
         g.add_nodes_from(states)
+        rows: Mapping[State, Mapping[Symbol, object]] = self.transitions  # type: ignore[attr-defined]
         for q in states:
-            for a in symbols:
+            # the symbols a state has transitions on, not the whole alphabet
+            for a in sorted(rows.get(q, {}), key=sort_key):
                 for r in self._successors(q, a):
                     if not g.has_edge(q, r):
                         g.add_edge(q, r, symbol=a)

@@ -6,6 +6,7 @@ See docs/dsl.md for the language. ``parse`` inverts ``to_dsl``:
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable, Iterable
 from importlib import resources
@@ -341,10 +342,9 @@ class _Builder:
 
     def states(self, node: Tree[Token]) -> list[tuple[str, Token]]:
         found = []
-        for child in node.children:
-            if isinstance(child, Tree) and child.data == "state":
-                tok = child.children[0]
-                assert isinstance(tok, Token)
+        for tok in node.children:
+            # a state is its name's token (the parser builds no node for it)
+            if isinstance(tok, Token) and tok.type in ("IDENT", "STRING"):
                 name = _unquote(tok) if tok.type == "STRING" else str(tok)
                 if not name:
                     raise self.error("a state name cannot be empty", tok)
@@ -370,12 +370,26 @@ def _props(parts: Iterable[_Formula]) -> list[Token]:
     return [tok for part in parts for tok in part.props]
 
 
+@functools.lru_cache(maxsize=4096)
+def _symbol(name: str) -> sympy.Symbol:
+    return sympy.Symbol(name)
+
+
+@functools.lru_cache(maxsize=4096)
+def _negated_symbol(name: str) -> Guard:
+    # literals repeat across a machine's guards; sympy builds each anew otherwise
+    return sympy.Not(_symbol(name))
+
+
 class _FormulaBuilder(Transformer[Token, Any]):
     """Builds formulas bottom-up while the LALR parser reduces: no recursion, so any
     nesting the parser accepts is built."""
 
+    def state(self, children: list[Token]) -> Token:
+        return children[0]
+
     def prop(self, children: list[Token]) -> _Formula:
-        return _Formula(sympy.Symbol(str(children[0])), [children[0]])
+        return _Formula(_symbol(str(children[0])), [children[0]])
 
     def const_true(self, children: list[Token]) -> _Formula:
         return _Formula(sympy.true, [])
@@ -385,7 +399,9 @@ class _FormulaBuilder(Transformer[Token, Any]):
 
     def negation(self, children: list[Any]) -> _Formula:
         inner = children[-1]
-        return _Formula(sympy.Not(inner.expr), inner.props)
+        expr = inner.expr
+        negated = _negated_symbol(expr.name) if isinstance(expr, sympy.Symbol) else sympy.Not(expr)
+        return _Formula(negated, inner.props)
 
     def conj(self, children: list[_Formula]) -> _Formula:
         return _Formula(sympy.And(*(c.expr for c in children)), _props(children))

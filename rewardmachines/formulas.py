@@ -163,7 +163,7 @@ class ValuationSpace:
         if expr is sympy.false:
             return np.zeros(self._bytes, dtype=np.uint8)
         if isinstance(expr, sympy.Symbol):
-            return self._columns[str(expr)]
+            return self._columns[expr.name]
         parts = [self._table(a) for a in expr.args]
         result: NDArray[np.uint8]
         if isinstance(expr, boolalg.Not):
