@@ -742,11 +742,11 @@ def _condition(
     n_sets: int,
 ) -> Condition:
     formula_tokens = headers["Acceptance"][0][1:]
-    formula_text = "".join(t.text for t in formula_tokens)
     sets = [frozenset(q for q, m in marks_of.items() if i in m) for i in range(n_sets)]
     expression = _AcceptanceParser(formula_tokens, sets, frozenset(states)).parse()
     acc_name = [t.text for t in headers.get("acc-name", [[]])[0]]
-    named = _named_condition(acc_name, formula_text, sets, frozenset(states))
+    shape = _shape(formula_tokens, n_sets)
+    named = _named_condition(acc_name, shape, sets, frozenset(states))
     if named is not None:
         return named
     if [t.text for t in headers.get("omega-rm-acceptance", [[]])[0]] == ["Muller"]:
@@ -757,31 +757,47 @@ def _condition(
     return EmersonLei(expression)
 
 
+def _shape(tokens: list[_Token], n_sets: int) -> Formula:
+    """An Acceptance formula over the set numbers themselves: two formulas that differ
+    only in spaces and redundant parentheses have the same shape."""
+    return _AcceptanceParser(
+        tokens, [frozenset({i}) for i in range(n_sets)], frozenset(range(n_sets))
+    ).parse()
+
+
+def _is(shape: Formula, text: str, n_sets: int) -> bool:
+    """Whether ``shape`` is the canonical formula ``text`` (as HOA names it)."""
+    return shape == _shape(_tokenize(text), n_sets)
+
+
 def _named_condition(
-    acc_name: list[str], formula_text: str, sets: list[frozenset[State]], states: frozenset[State]
+    acc_name: list[str], shape: Formula, sets: list[frozenset[State]], states: frozenset[State]
 ) -> Condition | None:
+    """The named condition, if the Acceptance formula is the name's canonical one (as
+    tools write it: spaces and parentheses around single atoms do not matter)."""
     if not acc_name:
         return None
     kind, params = acc_name[0], acc_name[1:]
-    if kind == "Buchi" and formula_text == "Inf(0)":
+    n_sets = len(sets)
+    if kind == "Buchi" and n_sets >= 1 and _is(shape, "Inf(0)", n_sets):
         return Buchi(sets[0])
-    if kind == "co-Buchi" and formula_text == "Fin(0)":
+    if kind == "co-Buchi" and n_sets >= 1 and _is(shape, "Fin(0)", n_sets):
         return CoBuchi(sets[0])
     if kind in ("Rabin", "Streett") and len(params) == 1 and params[0].isdigit():
         n = int(params[0])
-        if 2 * n > len(sets):
+        if 2 * n > n_sets:
             return None  # acc-name promises more sets than Acceptance declares
         pairs = [(sets[2 * i], sets[2 * i + 1]) for i in range(n)]
         if kind == "Rabin":
             expected = "|".join(f"(Fin({2 * i})&Inf({2 * i + 1}))" for i in range(n)) or "f"
-            return Rabin(pairs) if expected == formula_text else None
+            return Rabin(pairs) if _is(shape, expected, n_sets) else None
         expected = "&".join(f"(Fin({2 * i})|Inf({2 * i + 1}))" for i in range(n)) or "t"
-        return Streett(pairs) if expected == formula_text else None
+        return Streett(pairs) if _is(shape, expected, n_sets) else None
     if kind == "parity" and len(params) == 3 and params[2].isdigit():
         order, parity, n = params[0], params[1], int(params[2])
-        if order not in ("min", "max") or parity not in ("even", "odd"):
+        if order not in ("min", "max") or parity not in ("even", "odd") or n > n_sets:
             return None
-        if _parity_formula(order, parity, n).replace(" ", "") != formula_text:
+        if not _is(shape, _parity_formula(order, parity, n), n_sets):
             return None
         priorities: dict[State, int] = {}
         for q in states:

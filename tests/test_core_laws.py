@@ -1,0 +1,146 @@
+"""Laws of the formal core that catch plausible bugs: negated acceptance atoms in HOA,
+the order of a parity condition read from HOA, realisable inf-sets, and the recursive
+refinement of Streett emptiness."""
+
+from __future__ import annotations
+
+import networkx as nx
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from automata import (
+    Buchi,
+    CoBuchi,
+    DeterministicOmegaAutomaton,
+    Lasso,
+    Parity,
+    Rabin,
+    Streett,
+    read_hoa,
+    write_hoa,
+)
+from tests.strategies import ALPHABET, all_lassos, deterministic_automata
+
+LASSOS = all_lassos(2, 3)
+
+
+@settings(max_examples=80)
+@given(deterministic_automata(kind="buchi", complete=True), st.booleans())
+def test_negated_acceptance_atoms_mean_the_complement_of_the_set(
+    automaton: DeterministicOmegaAutomaton, fin: bool
+) -> None:
+    assert isinstance(automaton.condition, Buchi)
+    text = write_hoa(automaton).replace("acc-name: Buchi\n", "")
+    atom = "Fin(!0)" if fin else "Inf(!0)"
+    read = read_hoa(text.replace("Acceptance: 1 Inf(0)", f"Acceptance: 1 {atom}"))
+    others = automaton.states - automaton.condition.accepting
+    expected = automaton.with_condition(CoBuchi(others) if fin else Buchi(others))
+    for word in LASSOS:
+        assert read.accepts(word) == expected.accepts(word), word
+
+
+@settings(max_examples=80)
+@given(deterministic_automata(kind="parity", complete=True))
+def test_a_parity_condition_read_back_keeps_its_order_and_language(
+    automaton: DeterministicOmegaAutomaton,
+) -> None:
+    read = read_hoa(write_hoa(automaton))
+    assert isinstance(read, DeterministicOmegaAutomaton)
+    assert isinstance(read.condition, Parity) and isinstance(automaton.condition, Parity)
+    assert read.condition.order == automaton.condition.order
+    for word in LASSOS:
+        assert read.accepts(word) == automaton.accepts(word), word
+
+
+SPOT_PARITY = """HOA: v1
+States: 2
+Start: 0
+AP: 1 "a"
+acc-name: parity {order} even 3
+Acceptance: 3 {formula}
+properties: trans-labels explicit-labels state-acc deterministic
+--BODY--
+State: 0 {{0}}
+[0] 1
+[!0] 0
+State: 1 {{1}}
+[0] 1
+[!0] 0
+--END--
+"""
+
+
+def test_parity_files_as_translators_write_them() -> None:
+    # min even: 0 beats 1, so a run through both states accepts; max even: 1 beats 0
+    a, none = frozenset({"a"}), frozenset()
+    both, only_zero = Lasso([], [none, a]), Lasso([], [none])
+    minimum = read_hoa(SPOT_PARITY.format(order="min", formula="Inf(0) | (Fin(1) & Inf(2))"))
+    maximum = read_hoa(SPOT_PARITY.format(order="max", formula="Inf(2) | (Fin(1) & Inf(0))"))
+    assert isinstance(minimum.condition, Parity) and minimum.condition.order == "min"
+    assert isinstance(maximum.condition, Parity) and maximum.condition.order == "max"
+    assert minimum.accepts(both) and not maximum.accepts(both)
+    assert minimum.accepts(only_zero) and maximum.accepts(only_zero)
+
+
+def test_a_single_pair_rabin_without_outer_parentheses_is_rabin() -> None:
+    text = (
+        'HOA: v1\nStates: 1\nStart: 0\nAP: 1 "a"\nacc-name: Rabin 1\n'
+        "Acceptance: 2 Fin(0) & Inf(1)\n--BODY--\nState: 0 {1}\n[t] 0\n--END--\n"
+    )
+    assert isinstance(read_hoa(text).condition, Rabin)
+
+
+@settings(max_examples=150)
+@given(deterministic_automata(kind="muller"))
+def test_every_realisable_inf_set_is_a_strongly_connected_cycle(
+    automaton: DeterministicOmegaAutomaton,
+) -> None:
+    graph = automaton.graph
+    reachable = automaton.reachable_states()
+    for inf in automaton.realizable_inf_sets():
+        assert inf <= reachable
+        sub = graph.subgraph(inf)
+        assert nx.is_strongly_connected(sub)
+        if len(inf) == 1:
+            (q,) = inf
+            assert graph.has_edge(q, q), f"{q!r} has no self-loop"
+    # and every inf-set of a run is realisable
+    for word in LASSOS:
+        inf = automaton.inf_set(word)
+        if inf is not None:
+            assert inf in automaton.realizable_inf_sets()
+
+
+def test_a_state_without_a_self_loop_is_no_inf_set() -> None:
+    automaton = DeterministicOmegaAutomaton(
+        states={"x", "y"},
+        alphabet=ALPHABET,
+        transitions={"x": {"a": "y"}, "y": {"a": "x", "b": "y"}},
+        initial="x",
+        condition=Buchi({"x"}),
+    )
+    assert automaton.realizable_inf_sets() == {frozenset({"y"}), frozenset({"x", "y"})}
+
+
+def test_streett_emptiness_refines_what_is_left_after_removing_unserved_requests() -> None:
+    # Every cycle passes z, whose request is never answered; without z, x and y lie on no
+    # cycle, although x's request would be answered by y in their union.
+    automaton = DeterministicOmegaAutomaton(
+        states={"x", "y", "z"},
+        alphabet=ALPHABET,
+        transitions={"x": {"a": "z"}, "z": {"a": "y", "b": "x"}, "y": {"a": "z"}},
+        initial="x",
+        condition=Streett([({"z"}, set()), ({"x"}, {"y"})]),
+    )
+    assert automaton.is_empty()
+    assert automaton.find_accepted() is None
+
+
+@settings(max_examples=200)
+@given(deterministic_automata(kind="streett"))
+def test_every_streett_witness_is_accepted(automaton: DeterministicOmegaAutomaton) -> None:
+    witness = automaton.find_accepted()
+    if witness is None:
+        assert not any(automaton.accepts(w) for w in LASSOS)
+    else:
+        assert automaton.accepts(witness)
