@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.omega-rm-installed
 
-.PHONY: install demo test lint typecheck bench clean
+.PHONY: install demo test lint typecheck bench mutation clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -37,5 +37,12 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_gantry.py
 	$(PY) benchmarks/bench_train_step.py
 
+# Mutation testing of the formal core (not in CI; about 35 minutes on 2 cores): mutants
+# of the files [tool.mutmut] lists in pyproject.toml against the core's tests.
+mutation: $(STAMP)
+	$(PY) -m pip install -q 'mutmut>=3.8,<4'
+	HYPOTHESIS_PROFILE=ci $(VENV)/bin/mutmut run --max-children 2 > mutation.log 2>&1 || true
+	$(PY) benchmarks/mutation_report.py --survivors
+
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis out
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis out mutants mutation.log

@@ -144,3 +144,53 @@ def test_every_streett_witness_is_accepted(automaton: DeterministicOmegaAutomato
         assert not any(automaton.accepts(w) for w in LASSOS)
     else:
         assert automaton.accepts(witness)
+
+
+@settings(max_examples=150)
+@given(deterministic_automata())
+def test_completing_an_automaton_keeps_its_language(
+    automaton: DeterministicOmegaAutomaton,
+) -> None:
+    complete = automaton.complete()
+    assert complete.is_complete()
+    for word in LASSOS:
+        assert complete.accepts(word) == automaton.accepts(word), word
+
+
+@settings(max_examples=150)
+@given(deterministic_automata())
+def test_renaming_states_keeps_the_language(automaton: DeterministicOmegaAutomaton) -> None:
+    renamed = automaton.rename_states({q: f"new-{q}" for q in automaton.states})
+    assert renamed.states == {f"new-{q}" for q in automaton.states}
+    assert all(str(q).startswith("new-") for q in renamed.condition.states())
+    for word in LASSOS:
+        assert renamed.accepts(word) == automaton.accepts(word), word
+
+
+@given(deterministic_automata(kind="rabin"), deterministic_automata(kind="streett"))
+def test_a_conversion_to_the_condition_it_has_is_the_automaton_itself(
+    rabin: DeterministicOmegaAutomaton, streett: DeterministicOmegaAutomaton
+) -> None:
+    assert rabin.to_rabin() is rabin
+    assert streett.to_streett() is streett
+
+
+@given(deterministic_automata(kind="buchi"))
+def test_buchi_to_rabin_and_streett_keep_the_states(automaton: DeterministicOmegaAutomaton) -> None:
+    for converted in (automaton.to_rabin(), automaton.to_streett(), automaton.to_parity()):
+        assert converted.states == automaton.states
+        for word in LASSOS:
+            assert converted.accepts(word) == automaton.accepts(word), word
+
+
+def test_chain_conversions_refuse_pairs_that_are_no_chain() -> None:
+    import pytest
+
+    from automata import ConversionError
+    from automata.convert import rabin_chain_to_parity, streett_chain_to_parity
+
+    states = frozenset({"p", "q"})
+    with pytest.raises(ConversionError, match="Rabin pairs do not form a chain"):
+        rabin_chain_to_parity(Rabin([({"p"}, {"q"})]), states)
+    with pytest.raises(ConversionError, match="Streett pairs do not form a chain"):
+        streett_chain_to_parity(Streett([({"p"}, {"q"})]), states)
