@@ -3,183 +3,436 @@
 A node's label is an automaton state; a cycle's inf-set is the set of labels on it.
 The search finds a cycle reachable from the sources whose inf-set satisfies a
 condition, SCC by SCC, and returns it with a path to it, or ``None``.
+
+Everything runs on integer-indexed successor lists (:class:`IntGraph`): reachability,
+Tarjan's SCC algorithm (iterative) and the searches inside a component take time
+linear in nodes plus edges, once per Fin set the condition removes (a Rabin pair, a
+parity priority, a disjunct of an Emerson-Lei condition) and once per refinement of a
+Streett component.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Hashable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Literal, Union
 
 import networkx as nx
 
 from automata._base import sort_key
-from automata.acceptance import Condition, Muller, StateSet, Streett
+from automata.acceptance import (
+    And,
+    Buchi,
+    CoBuchi,
+    Condition,
+    EmersonLei,
+    Fin,
+    Formula,
+    Inf,
+    Muller,
+    Or,
+    Rabin,
+    StateSet,
+    Streett,
+)
 
 Node = Hashable
 Label = Callable[[Node], Hashable]
 Witness = tuple[list[Node], list[Node]]  # (path to the cycle's first node, cycle)
 
 
+class IntGraph:
+    """Nodes ``0..n-1`` with successor lists and a label per node."""
+
+    def __init__(self, nodes: Sequence[Node], succ: list[list[int]], labels: list[Hashable]):
+        self.nodes, self.succ, self.labels = nodes, succ, labels
+
+    @classmethod
+    def from_networkx(cls, graph: nx.DiGraph[Node], label: Label) -> IntGraph:
+        nodes = list(graph)
+        index = {n: i for i, n in enumerate(nodes)}
+        adjacency = graph.adj
+        succ = [[index[m] for m in adjacency[n]] for n in nodes]
+        return cls(nodes, succ, [label(n) for n in nodes])
+
+    def reach(self, sources: Iterable[int]) -> bytearray:
+        seen = bytearray(len(self.succ))
+        stack = []
+        for s in sources:
+            if not seen[s]:
+                seen[s] = 1
+                stack.append(s)
+        while stack:
+            for w in self.succ[stack.pop()]:
+                if not seen[w]:
+                    seen[w] = 1
+                    stack.append(w)
+        return seen
+
+    def sccs(self, allowed: bytearray) -> list[list[int]]:
+        """The non-trivial SCCs (a cycle inside) of the nodes ``allowed`` marks, each
+        sorted, in the order Tarjan's algorithm finds them (iterative, linear)."""
+        n = len(self.succ)
+        succ = self.succ
+        order = [-1] * n
+        low = [0] * n
+        on_stack = bytearray(n)
+        stack: list[int] = []
+        found: list[list[int]] = []
+        counter = 0
+        for root in range(n):
+            if not allowed[root] or order[root] != -1:
+                continue
+            order[root] = low[root] = counter
+            counter += 1
+            stack.append(root)
+            on_stack[root] = 1
+            work = [(root, 0)]
+            while work:
+                v, i = work[-1]
+                edges = succ[v]
+                if i < len(edges):
+                    work[-1] = (v, i + 1)
+                    w = edges[i]
+                    if not allowed[w]:
+                        continue
+                    if order[w] == -1:
+                        order[w] = low[w] = counter
+                        counter += 1
+                        stack.append(w)
+                        on_stack[w] = 1
+                        work.append((w, 0))
+                    elif on_stack[w] and order[w] < low[v]:
+                        low[v] = order[w]
+                    continue
+                work.pop()
+                if work:
+                    u = work[-1][0]
+                    if low[v] < low[u]:
+                        low[u] = low[v]
+                if low[v] == order[v]:
+                    component = []
+                    while True:
+                        w = stack.pop()
+                        on_stack[w] = 0
+                        component.append(w)
+                        if w == v:
+                            break
+                    if len(component) > 1 or v in succ[v]:
+                        found.append(sorted(component))
+        return found
+
+    def path_inside(self, members: bytearray, source: int, goal: int) -> list[int]:
+        """A shortest path of at least one edge from ``source`` to ``goal`` through
+        ``members`` (strongly connected)."""
+        parent: dict[int, int] = {}
+        queue: deque[int] = deque([source])
+        while queue:
+            node = queue.popleft()
+            for w in self.succ[node]:
+                if not members[w]:
+                    continue
+                if w == goal:
+                    path = [goal, node]
+                    while path[-1] != source:
+                        path.append(parent[path[-1]])
+                    return path[::-1]
+                if w not in parent:
+                    parent[w] = node
+                    queue.append(w)
+        raise AssertionError("no path inside a strongly connected component")
+
+    def cycle_through(self, component: list[int], targets: Sequence[int]) -> list[int]:
+        """A cycle inside ``component`` (strongly connected) that visits every target."""
+        members = bytearray(len(self.succ))
+        for v in component:
+            members[v] = 1
+        goals = list(dict.fromkeys(targets))
+        cycle = [goals[0]]
+        for goal in goals[1:]:
+            cycle.extend(self.path_inside(members, cycle[-1], goal)[1:])
+        cycle.extend(self.path_inside(members, cycle[-1], goals[0])[1:])
+        cycle.pop()  # the closing node repeats the first
+        return cycle
+
+    def path_to(self, sources: Sequence[int], goal: int) -> list[int]:
+        """A shortest path from some source to ``goal``, without ``goal`` itself."""
+        parent: dict[int, int] = {}
+        seen = set(sources)
+        queue: deque[int] = deque(sources)
+        while queue:
+            node = queue.popleft()
+            if node == goal:
+                path = []
+                while node in parent:
+                    node = parent[node]
+                    path.append(node)
+                return path[::-1]
+            for w in self.succ[node]:
+                if w not in seen:
+                    seen.add(w)
+                    parent[w] = node
+                    queue.append(w)
+        raise AssertionError("the cycle is reachable by construction")
+
+
 def reachable(graph: nx.DiGraph[Node], sources: Iterable[Node]) -> set[Node]:
-    seen: set[Node] = set()
-    for s in sources:
-        if s in graph and s not in seen:
-            seen.add(s)
-            seen |= nx.descendants(graph, s)
-    return seen
+    g = IntGraph.from_networkx(graph, lambda n: n)
+    index = {n: i for i, n in enumerate(g.nodes)}
+    seen = g.reach(index[s] for s in sources if s in index)
+    return {g.nodes[i] for i in range(len(seen)) if seen[i]}
 
 
 def find_accepting_cycle(
     graph: nx.DiGraph[Node], sources: Iterable[Node], label: Label, condition: Condition
 ) -> Witness | None:
     """A reachable cycle whose labels satisfy ``condition``, with a path to it."""
-    source_list = [s for s in sources if s in graph]
-    live = reachable(graph, source_list)
-    if not live:
-        return None
-    universe = frozenset(label(n) for n in live)
-    found: list[Node] | None
-    if isinstance(condition, Streett):
-        found = _streett_cycle(graph, live, label, condition)
-    elif isinstance(condition, Muller):
-        found = _muller_cycle(graph, live, label, condition)
-    else:
-        found = _dnf_cycle(graph, live, label, condition, universe)
+    g = IntGraph.from_networkx(graph, label)
+    index = {n: i for i, n in enumerate(g.nodes)}
+    found = accepting_cycle(g, [index[s] for s in sources if s in index], condition)
     if found is None:
         return None
-    return _shortest_path(graph, source_list, found[0]), found
+    path, cycle = found
+    return [g.nodes[i] for i in path], [g.nodes[i] for i in cycle]
 
 
-def _restricted(graph: nx.DiGraph[Node], nodes: Iterable[Node]) -> nx.DiGraph[Node]:
-    """The subgraph on ``nodes``, built in the graph's own node and edge order (networkx
-    views iterate in set order, which would make witnesses depend on hash seeds)."""
-    allowed = set(nodes)
-    sub: nx.DiGraph[Node] = nx.DiGraph()
-    sub.add_nodes_from(n for n in graph if n in allowed)
-    sub.add_edges_from((u, v) for u in sub for v in graph.successors(u) if v in allowed)
-    return sub
+def accepting_cycle(
+    g: IntGraph, sources: Sequence[int], condition: Condition
+) -> tuple[list[int], list[int]] | None:
+    """The search on an :class:`IntGraph`: (path to the cycle, cycle) as node numbers."""
+    live = g.reach(sources)
+    if not any(live):
+        return None
+    found: list[int] | None
+    if isinstance(condition, Streett):
+        found = _streett_cycle(g, live, condition)
+    elif isinstance(condition, EmersonLei):
+        found = _emerson_lei_cycle(g, live, _term(condition.expression))
+    elif isinstance(condition, Muller):
+        found = _muller_cycle(g, live, condition)
+    else:
+        found = _fin_inf_cycle(g, live, _disjuncts(condition, g, live))
+    if found is None:
+        return None
+    return g.path_to(list(dict.fromkeys(sources)), found[0]), found
 
 
-def _restricted_sccs(graph: nx.DiGraph[Node], nodes: Iterable[Node]) -> Iterable[list[Node]]:
-    """Non-trivial SCCs of the restricted graph, each as a list in graph order."""
-    sub = _restricted(graph, nodes)
-    for component in nx.strongly_connected_components(sub):
-        members = [n for n in sub if n in component] if len(component) > 1 else list(component)
-        if len(members) > 1 or sub.has_edge(members[0], members[0]):
-            yield members
+def _disjuncts(
+    condition: Condition, g: IntGraph, live: bytearray
+) -> Iterable[tuple[StateSet, tuple[StateSet, ...]]]:
+    """(avoid these labels, visit each of these sets) alternatives, produced lazily."""
+    if isinstance(condition, Buchi):
+        return [(frozenset(), (condition.accepting,))]
+    if isinstance(condition, CoBuchi):
+        return [(condition.rejecting, ())]
+    if isinstance(condition, Rabin):
+        return [(fin, (inf,)) for fin, inf in condition.pairs]
+    # parity: one disjunct per good priority; Emerson-Lei: its formula's DNF
+    universe = frozenset(g.labels[i] for i in range(len(live)) if live[i])
+    return condition.formula(universe).dnf()
 
 
-def _dnf_cycle(
-    graph: nx.DiGraph[Node], live: set[Node], label: Label, condition: Condition, universe: StateSet
-) -> list[Node] | None:
-    for fin, infs in condition.formula(universe).dnf():
-        allowed = [n for n in live if label(n) not in fin]
-        for component in _restricted_sccs(graph, allowed):
-            targets: list[Node] = []
+def _fin_inf_cycle(
+    g: IntGraph,
+    live: bytearray,
+    disjuncts: Iterable[tuple[StateSet, tuple[StateSet, ...]]],
+) -> list[int] | None:
+    labels = g.labels
+    for fin, infs in disjuncts:
+        allowed = bytearray(live)
+        if fin:
+            for i, q in enumerate(labels):
+                if allowed[i] and q in fin:
+                    allowed[i] = 0
+        for component in g.sccs(allowed):
+            targets: list[int] = []
             for wanted in infs:
-                hit = next((n for n in component if label(n) in wanted), None)
+                hit = next((v for v in component if labels[v] in wanted), None)
                 if hit is None:
                     break
                 targets.append(hit)
             else:
-                return _cycle_through(graph, component, targets or [component[0]])
+                return g.cycle_through(component, targets or [component[0]])
     return None
 
 
-def _muller_cycle(
-    graph: nx.DiGraph[Node], live: set[Node], label: Label, condition: Muller
-) -> list[Node] | None:
-    by_label: dict[Hashable, list[Node]] = {}
-    for n in live:
-        by_label.setdefault(label(n), []).append(n)
-    for wanted in sorted(condition.table, key=sort_key):
+def _muller_cycle(g: IntGraph, live: bytearray, condition: Muller) -> list[int] | None:
+    labels = g.labels
+    by_label: dict[Hashable, list[int]] = {}
+    for i, q in enumerate(labels):
+        if live[i]:
+            by_label.setdefault(q, []).append(i)
+    for wanted in sorted(condition.table, key=_set_key):
         if not wanted <= by_label.keys():
             continue
-        allowed = [n for q in wanted for n in by_label[q]]
-        for component in _restricted_sccs(graph, allowed):
-            labels = {label(n) for n in component}
-            if labels == wanted:
-                first: dict[Hashable, Node] = {}
-                for n in component:
-                    first.setdefault(label(n), n)
-                return _cycle_through(graph, component, list(first.values()))
+        allowed = bytearray(len(labels))
+        for q in wanted:
+            for v in by_label[q]:
+                allowed[v] = 1
+        for component in g.sccs(allowed):
+            if {labels[v] for v in component} == wanted:
+                first: dict[Hashable, int] = {}
+                for v in component:
+                    first.setdefault(labels[v], v)
+                return g.cycle_through(component, list(first.values()))
     return None
 
 
-def _streett_cycle(
-    graph: nx.DiGraph[Node], live: set[Node], label: Label, condition: Streett
-) -> list[Node] | None:
+def _streett_cycle(g: IntGraph, live: bytearray, condition: Streett) -> list[int] | None:
     # Classic recursion: an SCC that serves every request it contains is accepting;
     # otherwise the requests it cannot serve are removed and its pieces examined.
-    work: list[list[Node]] = list(_restricted_sccs(graph, live))
+    labels = g.labels
+    work: list[list[int]] = g.sccs(live)
     while work:
         component = work.pop()
-        labels = {label(n) for n in component}
+        present = {labels[v] for v in component}
         unserved = [
             request
             for request, response in condition.pairs
-            if not request.isdisjoint(labels) and response.isdisjoint(labels)
+            if not request.isdisjoint(present) and response.isdisjoint(present)
         ]
         if not unserved:
-            targets: list[Node] = []
+            targets: list[int] = []
             for request, response in condition.pairs:
-                if not request.isdisjoint(labels):
-                    targets.append(next(n for n in component if label(n) in response))
-            return _cycle_through(graph, component, targets or [component[0]])
+                if not request.isdisjoint(present):
+                    targets.append(next(v for v in component if labels[v] in response))
+            return g.cycle_through(component, targets or [component[0]])
         banned = frozenset().union(*unserved)
-        work.extend(_restricted_sccs(graph, [n for n in component if label(n) not in banned]))
+        allowed = bytearray(len(labels))
+        for v in component:
+            if labels[v] not in banned:
+                allowed[v] = 1
+        work.extend(g.sccs(allowed))
     return None
 
 
-def _cycle_through(
-    graph: nx.DiGraph[Node], component: list[Node], targets: Sequence[Node]
-) -> list[Node]:
-    """A cycle inside ``component`` (strongly connected) that visits every target."""
-    sub = _restricted(graph, component)
-    goals = list(dict.fromkeys(targets))
-    cycle: list[Node] = [goals[0]]
-    for goal in goals[1:]:
-        cycle.extend(_bfs(sub, cycle[-1], goal)[1:])
-    cycle.extend(_bfs(sub, cycle[-1], goals[0])[1:])
-    cycle.pop()  # the closing node repeats the first
-    return cycle
+# ------------------------------------------------------------------ Emerson-Lei
 
 
-def _bfs(graph: nx.DiGraph[Node], source: Node, goal: Node) -> list[Node]:
-    """A shortest path of at least one edge from ``source`` to ``goal``."""
-    parent: dict[Node, Node] = {}
-    queue: deque[Node] = deque([source])
-    visited: set[Node] = set()
-    while queue:
-        node = queue.popleft()
-        for succ in graph.successors(node):
-            if succ == goal:
-                path = [goal, node]
-                while path[-1] != source:
-                    path.append(parent[path[-1]])
-                return path[::-1]
-            if succ not in visited:
-                visited.add(succ)
-                parent[succ] = node
-                queue.append(succ)
-    raise AssertionError("no path inside a strongly connected component")
+@dataclass(frozen=True)
+class _Atom:
+    kind: Literal["inf", "fin"]
+    states: StateSet
 
 
-def _shortest_path(graph: nx.DiGraph[Node], sources: Sequence[Node], goal: Node) -> list[Node]:
-    """Shortest path from some source to ``goal``, without ``goal`` itself."""
-    parent: dict[Node, Node | None] = {s: None for s in sources}
-    queue: deque[Node] = deque(sources)
-    while queue:
-        node = queue.popleft()
-        if node == goal:
-            path: list[Node] = []
-            step: Node | None = parent[node]
-            while step is not None:
-                path.append(step)
-                step = parent[step]
-            return path[::-1]
-        for succ in graph.successors(node):
-            if succ not in parent:
-                parent[succ] = node
-                queue.append(succ)
-    raise AssertionError("the cycle is reachable by construction")
+@dataclass(frozen=True)
+class _Op:
+    kind: Literal["and", "or"]
+    args: tuple[Term, ...]
+
+
+Term = Union[bool, _Atom, _Op]  # noqa: UP007  (a runtime alias, used before _Op's body)
+
+
+def _term(formula: Formula) -> Term:
+    if isinstance(formula, Inf):
+        return _Atom("inf", formula.states)
+    if isinstance(formula, Fin):
+        return _Atom("fin", formula.states)
+    if isinstance(formula, And):
+        return _join("and", [_term(a) for a in formula.args])
+    if isinstance(formula, Or):
+        return _join("or", [_term(a) for a in formula.args])
+    raise TypeError(f"not an Emerson-Lei formula: {formula!r}")
+
+
+def _join(kind: Literal["and", "or"], parts: Iterable[Term]) -> Term:
+    unit = kind == "and"
+    kept: list[Term] = []
+    for p in parts:
+        if p is (not unit):
+            return not unit
+        if p is unit:
+            continue
+        kept.extend(p.args if isinstance(p, _Op) and p.kind == kind else [p])
+    if not kept:
+        return unit
+    return kept[0] if len(kept) == 1 else _Op(kind, tuple(kept))
+
+
+def _restrict(term: Term, present: set[Hashable]) -> Term:
+    """The term on a component whose labels are ``present``: a set it never meets is
+    never seen (Inf false, Fin true)."""
+    if isinstance(term, bool):
+        return term
+    if isinstance(term, _Atom):
+        return term if not present.isdisjoint(term.states) else term.kind == "fin"
+    return _join(term.kind, (_restrict(t, present) for t in term.args))
+
+
+def _holds(term: Term, present: set[Hashable]) -> bool:
+    """The term's value when exactly the labels ``present`` are seen infinitely often."""
+    if isinstance(term, bool):
+        return term
+    if isinstance(term, _Atom):
+        return present.isdisjoint(term.states) == (term.kind == "fin")
+    values = (_holds(t, present) for t in term.args)
+    return all(values) if term.kind == "and" else any(values)
+
+
+def _set_atom(term: Term, atom: _Atom, value: bool) -> Term:
+    if term == atom:
+        return value
+    if isinstance(term, _Op):
+        return _join(term.kind, (_set_atom(t, atom, value) for t in term.args))
+    return term
+
+
+def _atoms(term: Term, kind: str) -> list[_Atom]:
+    if isinstance(term, _Atom):
+        return [term] if term.kind == kind else []
+    if isinstance(term, _Op):
+        return [a for t in term.args for a in _atoms(t, kind)]
+    return []
+
+
+def _emerson_lei_cycle(g: IntGraph, allowed: bytearray, term: Term) -> list[int] | None:
+    """The generic search, without expanding the formula: on each SCC, restrict the
+    formula to the labels the SCC has. If the whole SCC satisfies it, a cycle through one
+    node of each Inf set suffices (Inf and Fin occur positively, so seeing fewer labels
+    only makes more Fin atoms true). Otherwise a Fin set that is a conjunct must be
+    avoided (removed, as Streett refinement does); failing that, branch on one Fin set:
+    avoid it, or see it infinitely often (then that Fin is false)."""
+    labels = g.labels
+    for component in g.sccs(allowed):
+        present = {labels[v] for v in component}
+        found = _emerson_lei_in(g, component, present, _restrict(term, present))
+        if found is not None:
+            return found
+    return None
+
+
+def _emerson_lei_in(
+    g: IntGraph, component: list[int], present: set[Hashable], term: Term
+) -> list[int] | None:
+    labels = g.labels
+    if term is False:
+        return None
+    if _holds(term, present):
+        targets = [
+            next(v for v in component if labels[v] in atom.states) for atom in _atoms(term, "inf")
+        ]
+        return g.cycle_through(component, targets or [component[0]])
+    conjuncts = term.args if isinstance(term, _Op) and term.kind == "and" else (term,)
+    forced = [t for t in conjuncts if isinstance(t, _Atom) and t.kind == "fin"]
+    if forced:
+        banned = frozenset().union(*(t.states for t in forced))
+        return _emerson_lei_cycle(g, _members(g, component, banned), term)
+    fin = _atoms(term, "fin")[0]  # the term is false on the SCC, so some Fin set is met
+    avoided = _emerson_lei_cycle(g, _members(g, component, fin.states), term)
+    if avoided is not None:
+        return avoided
+    return _emerson_lei_in(g, component, present, _set_atom(term, fin, False))
+
+
+def _members(g: IntGraph, component: list[int], banned: StateSet) -> bytearray:
+    allowed = bytearray(len(g.labels))
+    for v in component:
+        if g.labels[v] not in banned:
+            allowed[v] = 1
+    return allowed
+
+
+def _set_key(states: StateSet) -> tuple[str, object]:
+    return sort_key(states)

@@ -20,7 +20,7 @@ from automata._base import (
     sort_key,
     state_collection,
 )
-from automata._cycles import find_accepting_cycle, reachable
+from automata._cycles import IntGraph, accepting_cycle, find_accepting_cycle, reachable
 from automata.acceptance import Condition, Muller, Parity
 from automata.errors import (
     ConversionError,
@@ -102,17 +102,47 @@ class _OmegaAutomaton(Frozen):
     def reachable_states(self) -> frozenset[State]:
         return frozenset(reachable(self.graph, self.initial_states()))
 
+    @cached_property
+    def _symbols(self) -> list[Symbol]:
+        return sorted(self.alphabet, key=sort_key)
+
+    def _row_symbols(self, q: State) -> list[Symbol]:
+        """The symbols ``q`` has transitions on, in the alphabet's sorted order."""
+        row: Mapping[Symbol, object] = self.transitions.get(q, {})  # type: ignore[attr-defined]
+        if len(self._symbols) <= 4 * len(row) + 8:
+            return [a for a in self._symbols if a in row]
+        return sorted(row, key=sort_key)
+
+    @cached_property
+    def _int_graph(self) -> tuple[IntGraph, dict[State, int]]:
+        """The state graph on integer-indexed successor lists, built straight from the
+        transitions (no networkx), states in sorted order so that witnesses do not
+        depend on hash seeds."""
+        states = sorted(self.states, key=sort_key)
+        index = {q: i for i, q in enumerate(states)}
+        succ: list[list[int]] = []
+        for q in states:
+            targets: dict[int, None] = {}
+            for a in self._row_symbols(q):
+                for r in self._successors(q, a):
+                    targets.setdefault(index[r])
+            succ.append(list(targets))
+        return IntGraph(states, succ, list(states)), index
+
     def find_accepted(self) -> Lasso | None:
-        """An accepted lasso, or ``None`` when the language is empty (SCC-based)."""
-        witness = find_accepting_cycle(
-            self.graph, self.initial_states(), lambda n: n, self.condition
-        )
-        if witness is None:
+        """An accepted lasso, or ``None`` when the language is empty (SCC-based, linear
+        in states plus transitions per Fin set the condition removes)."""
+        g, index = self._int_graph
+        sources = [index[q] for q in sorted(self.initial_states(), key=sort_key)]
+        found = accepting_cycle(g, sources, self.condition)
+        if found is None:
             return None
-        path, cycle = witness
-        g = self.graph
-        walk = [*path, *cycle, cycle[0]]
-        symbols = [g.edges[u, v]["symbol"] for u, v in itertools.pairwise(walk)]
+        path, cycle = found
+        walk = [g.nodes[i] for i in (*path, *cycle, cycle[0])]
+        symbols = [
+            next(a for a in self._row_symbols(u) if v in self._successors(u, a))
+            for u, v in itertools.pairwise(walk)
+        ]
         return Lasso(symbols[: len(path)], symbols[len(path) :])
 
     def is_empty(self) -> bool:

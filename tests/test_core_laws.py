@@ -194,3 +194,78 @@ def test_chain_conversions_refuse_pairs_that_are_no_chain() -> None:
         rabin_chain_to_parity(Rabin([({"p"}, {"q"})]), states)
     with pytest.raises(ConversionError, match="Streett pairs do not form a chain"):
         streett_chain_to_parity(Streett([({"p"}, {"q"})]), states)
+
+
+def _formulas(states: list[str]) -> st.SearchStrategy[object]:
+    from automata import And, Fin, Inf, Or
+
+    subset = st.frozensets(st.sampled_from(states))
+    atoms = st.one_of(subset.map(Inf), subset.map(Fin))
+    return st.recursive(
+        atoms,
+        lambda inner: st.one_of(
+            st.lists(inner, min_size=1, max_size=3).map(lambda xs: And(tuple(xs))),
+            st.lists(inner, min_size=1, max_size=3).map(lambda xs: Or(tuple(xs))),
+        ),
+        max_leaves=8,
+    )
+
+
+@st.composite
+def emerson_lei_automata(draw: st.DrawFn) -> DeterministicOmegaAutomaton:
+    from automata import EmersonLei
+
+    base = draw(deterministic_automata(kind="buchi"))
+    formula = draw(_formulas(sorted(base.states)))
+    return base.with_condition(EmersonLei(formula))  # type: ignore[arg-type]
+
+
+@settings(max_examples=300)
+@given(emerson_lei_automata())
+def test_emerson_lei_emptiness_without_expansion_agrees_with_runs(
+    automaton: DeterministicOmegaAutomaton,
+) -> None:
+    witness = automaton.find_accepted()
+    if witness is None:
+        assert not any(automaton.accepts(w) for w in LASSOS)
+    else:
+        assert automaton.accepts(witness)
+
+
+@settings(max_examples=100)
+@given(deterministic_automata(kind="streett"))
+def test_streett_as_an_emerson_lei_formula_has_the_same_verdict(
+    automaton: DeterministicOmegaAutomaton,
+) -> None:
+    from automata import EmersonLei
+
+    formula = automaton.condition.formula(automaton.states)
+    as_formula = automaton.with_condition(EmersonLei(formula))
+    assert (as_formula.find_accepted() is None) == automaton.is_empty()
+
+
+def test_sixteen_streett_like_pairs_are_decided_without_expanding_the_formula() -> None:
+    import random
+
+    from automata import And, EmersonLei, Fin, Inf, Or
+
+    rng = random.Random(4)
+    n = 1000
+    states = list(range(n))
+    transitions = {q: {a: rng.randrange(n) for a in ALPHABET} for q in states}
+    pairs = [
+        (frozenset(rng.sample(states, 50)), frozenset(rng.sample(states, 10))) for _ in range(16)
+    ]
+    streett = DeterministicOmegaAutomaton(
+        states=states,
+        alphabet=ALPHABET,
+        transitions=transitions,
+        initial=0,
+        condition=Streett(pairs),
+    )
+    formula = And(tuple(Or((Fin(r), Inf(g))) for r, g in pairs))
+    generic = streett.with_condition(EmersonLei(formula))
+    witness = generic.find_accepted()
+    assert (witness is None) == streett.is_empty()
+    if witness is not None:
+        assert generic.accepts(witness) and streett.accepts(witness)
