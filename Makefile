@@ -32,6 +32,7 @@ typecheck: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_automata.py
+	$(PY) benchmarks/bench_emptiness.py
 	$(PY) benchmarks/bench_checks.py
 	$(PY) benchmarks/bench_help.py
 	$(PY) benchmarks/bench_gantry.py

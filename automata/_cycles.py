@@ -88,39 +88,47 @@ class IntGraph:
             counter += 1
             stack.append(root)
             on_stack[root] = 1
-            work = [(root, 0)]
-            while work:
-                v, i = work[-1]
+            frames = [root]  # the DFS path, with the next edge of each in positions
+            positions = [0]
+            while frames:
+                v = frames[-1]
                 edges = succ[v]
-                if i < len(edges):
-                    work[-1] = (v, i + 1)
+                i = positions[-1]
+                while i < len(edges):
                     w = edges[i]
+                    i += 1
                     if not allowed[w]:
                         continue
                     if order[w] == -1:
-                        order[w] = low[w] = counter
-                        counter += 1
-                        stack.append(w)
-                        on_stack[w] = 1
-                        work.append((w, 0))
-                    elif on_stack[w] and order[w] < low[v]:
+                        break
+                    if on_stack[w] and order[w] < low[v]:
                         low[v] = order[w]
+                else:
+                    frames.pop()
+                    positions.pop()
+                    if frames:
+                        u = frames[-1]
+                        if low[v] < low[u]:
+                            low[u] = low[v]
+                    if low[v] == order[v]:
+                        component = []
+                        while True:
+                            w = stack.pop()
+                            on_stack[w] = 0
+                            component.append(w)
+                            if w == v:
+                                break
+                        if len(component) > 1 or v in succ[v]:
+                            component.sort()
+                            found.append(component)
                     continue
-                work.pop()
-                if work:
-                    u = work[-1][0]
-                    if low[v] < low[u]:
-                        low[u] = low[v]
-                if low[v] == order[v]:
-                    component = []
-                    while True:
-                        w = stack.pop()
-                        on_stack[w] = 0
-                        component.append(w)
-                        if w == v:
-                            break
-                    if len(component) > 1 or v in succ[v]:
-                        found.append(sorted(component))
+                positions[-1] = i
+                order[w] = low[w] = counter
+                counter += 1
+                stack.append(w)
+                on_stack[w] = 1
+                frames.append(w)
+                positions.append(0)
         return found
 
     def path_inside(self, members: bytearray, source: int, goal: int) -> list[int]:

@@ -121,11 +121,20 @@ class _OmegaAutomaton(Frozen):
         states = sorted(self.states, key=sort_key)
         index = {q: i for i, q in enumerate(states)}
         succ: list[list[int]] = []
+        table: Mapping[State, Mapping[Symbol, object]] = self.transitions  # type: ignore[attr-defined]
+        deterministic = isinstance(self, DeterministicOmegaAutomaton)
         for q in states:
+            row = table.get(q)
+            if not row:
+                succ.append([])
+                continue
             targets: dict[int, None] = {}
             for a in self._row_symbols(q):
-                for r in self._successors(q, a):
-                    targets.setdefault(index[r])
+                if deterministic:
+                    targets[index[row[a]]] = None
+                else:
+                    for r in sorted(row[a], key=sort_key):  # type: ignore[call-overload]
+                        targets[index[r]] = None
             succ.append(list(targets))
         return IntGraph(states, succ, list(states)), index
 

@@ -84,10 +84,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--states", type=int, nargs="+", default=[10_000, 100_000])
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--kinds", nargs="+", choices=KINDS, default=list(KINDS))
     args = parser.parse_args()
     print("| condition | " + " | ".join(f"{n:,} states" for n in args.states) + " |")
     print("|---|" + "---|" * len(args.states))
-    for kind in KINDS:
+    for kind in args.kinds:
         cells = []
         for n in args.states:
             automaton = random_automaton(n, kind, random.Random(args.seed))
