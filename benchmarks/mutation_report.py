@@ -8,6 +8,7 @@ the score is killed over the mutants that were checked.
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 from collections import Counter
 from pathlib import Path
@@ -20,13 +21,20 @@ NO_TESTS = {5, 33}
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--survivors", action="store_true", help="list the surviving mutants")
+    parser.add_argument(
+        "--kinds",
+        action="store_true",
+        help="split each file's survivors into text (only strings changed: a message, a "
+        "label, a key) and code",
+    )
     parser.add_argument("--mutants", default="mutants", help="mutmut's working folder")
     args = parser.parse_args()
     metas = sorted(Path(args.mutants).rglob("*.py.meta"))
     if not metas:
         raise SystemExit(f"no {args.mutants}/**/*.py.meta: run `make mutation` first")
-    print("| file | mutants | checked | killed | survived | no tests | score |")
-    print("|---|---|---|---|---|---|---|")
+    extra = " survived: text / code |" if args.kinds else ""
+    print("| file | mutants | checked | killed | survived | no tests | score |" + extra)
+    print("|---|---|---|---|---|---|---|" + ("---|" if args.kinds else ""))
     survivors: list[str] = []
     for meta in metas:
         codes = json.loads(meta.read_text())["exit_code_by_key"]
@@ -45,15 +53,61 @@ def main() -> None:
         checked = counts["killed"] + counts["survived"]
         score = f"{100 * counts['killed'] / checked:.1f} %" if checked else "—"
         name = str(meta.relative_to(args.mutants)).removesuffix(".meta")
+        mine = [key for key, c in codes.items() if c in SURVIVED]
+        split = ""
+        if args.kinds:
+            kinds = Counter(_kind(meta.with_suffix(""), key) for key in mine)
+            split = f" {kinds['text']} / {kinds['code']} |"
         print(
             f"| {name} | {len(codes)} | {checked} | {counts['killed']} | {counts['survived']} "
-            f"| {counts['no tests']} | {score} |"
+            f"| {counts['no tests']} | {score} |{split}"
         )
-        survivors += [key for key, c in codes.items() if c in SURVIVED]
+        survivors += mine
     if args.survivors:
         print()
         for key in survivors:
             print(key)
+
+
+_FUNCTIONS: dict[Path, dict[str, ast.AST]] = {}
+
+
+def _kind(mutated_file: Path, key: str) -> str:
+    """ "text" when the mutant differs from the original only in string constants."""
+    if mutated_file not in _FUNCTIONS:
+        tree = ast.parse(mutated_file.read_text(encoding="utf-8"))
+        _FUNCTIONS[mutated_file] = {
+            node.name: node
+            for node in ast.walk(tree)
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+        }
+    functions = _FUNCTIONS[mutated_file]
+    name = key.rsplit(".", 1)[-1]
+    original = functions.get(name.rsplit("__mutmut_", 1)[0] + "__mutmut_orig")
+    mutant = functions.get(name)
+    if original is None or mutant is None:
+        return "code"
+    return "text" if _shape(original) == _shape(mutant) else "code"
+
+
+def _shape(node: ast.AST) -> str:
+    class Blank(ast.NodeTransformer):
+        # a string, an f-string, or None where a string stood: all text
+        def visit_Constant(self, constant: ast.Constant) -> ast.AST:
+            text = isinstance(constant.value, str) or constant.value is None
+            return ast.Constant("") if text else constant
+
+        def visit_JoinedStr(self, joined: ast.JoinedStr) -> ast.AST:
+            return ast.Constant("")
+
+        def visit_FunctionDef(self, function: ast.FunctionDef) -> ast.AST:
+            function.name = ""
+            self.generic_visit(function)
+            return function
+
+    import copy
+
+    return ast.dump(Blank().visit(copy.deepcopy(node)))
 
 
 if __name__ == "__main__":
