@@ -10,6 +10,8 @@ import argparse
 import random
 import time
 
+from bench_automata import fresh_copy  # an equal automaton without its cached graphs
+
 from automata import (
     Buchi,
     CoBuchi,
@@ -67,16 +69,6 @@ def random_automaton(n: int, kind: str, rng: random.Random) -> DeterministicOmeg
         transitions=transitions,
         initial=0,
         condition=condition_of(kind, states, rng, order[seen[q] :]),
-    )
-
-
-def fresh_copy(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutomaton:
-    return DeterministicOmegaAutomaton(
-        states=automaton.states,
-        alphabet=automaton.alphabet,
-        transitions=automaton.transitions,
-        initial=automaton.initial,
-        condition=automaton.condition,
     )
 
 
