@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Mapping
-from typing import Any
+from typing import Any, TypeGuard
 
 from automata.errors import (
     AutomatonError,
@@ -30,14 +30,19 @@ class Frozen:
         object.__setattr__(self, "_frozen", True)
 
 
+def is_collection(value: object) -> TypeGuard[Iterable[Any]]:
+    """Iterable, and not a string (a string is one name, not a collection of its
+    characters)."""
+    return isinstance(value, Iterable) and not isinstance(value, str | bytes)
+
+
 def collection(
     value: object, where: str, error: type[AutomatonError] = InvalidArgumentError
 ) -> frozenset[Any]:
-    """``value`` as a frozenset, or ``error`` naming ``where`` (a string is one name,
-    not a collection of its characters)."""
+    """``value`` as a frozenset, or ``error`` naming ``where``."""
     if isinstance(value, frozenset):
         return value
-    if isinstance(value, str | bytes) or not isinstance(value, Iterable):
+    if not is_collection(value):
         raise error(f"{where} must be a collection, got {value!r}")
     try:
         return frozenset(value)

@@ -49,12 +49,15 @@ class IntGraph:
         self.nodes, self.succ, self.labels = nodes, succ, labels
 
     @classmethod
-    def from_networkx(cls, graph: nx.DiGraph[Node], label: Label) -> IntGraph:
+    def from_networkx(
+        cls, graph: nx.DiGraph[Node], label: Label
+    ) -> tuple[IntGraph, dict[Node, int]]:
+        """The graph, and each node's number."""
         nodes = list(graph)
         index = {n: i for i, n in enumerate(nodes)}
         adjacency = graph.adj
         succ = [[index[m] for m in adjacency[n]] for n in nodes]
-        return cls(nodes, succ, [label(n) for n in nodes])
+        return cls(nodes, succ, [label(n) for n in nodes]), index
 
     def reach(self, sources: Iterable[int]) -> bytearray:
         seen = bytearray(len(self.succ))
@@ -185,19 +188,11 @@ class IntGraph:
         raise AssertionError("the cycle is reachable by construction")
 
 
-def reachable(graph: nx.DiGraph[Node], sources: Iterable[Node]) -> set[Node]:
-    g = IntGraph.from_networkx(graph, lambda n: n)
-    index = {n: i for i, n in enumerate(g.nodes)}
-    seen = g.reach(index[s] for s in sources if s in index)
-    return {g.nodes[i] for i in range(len(seen)) if seen[i]}
-
-
 def find_accepting_cycle(
     graph: nx.DiGraph[Node], sources: Iterable[Node], label: Label, condition: Condition
 ) -> Witness | None:
     """A reachable cycle whose labels satisfy ``condition``, with a path to it."""
-    g = IntGraph.from_networkx(graph, label)
-    index = {n: i for i, n in enumerate(g.nodes)}
+    g, index = IntGraph.from_networkx(graph, label)
     found = accepting_cycle(g, [index[s] for s in sources if s in index], condition)
     if found is None:
         return None
@@ -236,7 +231,7 @@ def _disjuncts(
         return [(condition.rejecting, ())]
     if isinstance(condition, Rabin):
         return [(fin, (inf,)) for fin, inf in condition.pairs]
-    # parity: one disjunct per good priority; Emerson-Lei: its formula's DNF
+    # parity (and any other condition): its formula's DNF, one disjunct per good priority
     universe = frozenset(g.labels[i] for i in range(len(live)) if live[i])
     return condition.formula(universe).dnf()
 
@@ -271,7 +266,7 @@ def _muller_cycle(g: IntGraph, live: bytearray, condition: Muller) -> list[int] 
     for i, q in enumerate(labels):
         if live[i]:
             by_label.setdefault(q, []).append(i)
-    for wanted in sorted(condition.table, key=_set_key):
+    for wanted in sorted(condition.table, key=sort_key):
         if not wanted <= by_label.keys():
             continue
         allowed = bytearray(len(labels))
@@ -306,12 +301,7 @@ def _streett_cycle(g: IntGraph, live: bytearray, condition: Streett) -> list[int
                 if not request.isdisjoint(present):
                     targets.append(next(v for v in component if labels[v] in response))
             return g.cycle_through(component, targets or [component[0]])
-        banned = frozenset().union(*unserved)
-        allowed = bytearray(len(labels))
-        for v in component:
-            if labels[v] not in banned:
-                allowed[v] = 1
-        work.extend(g.sccs(allowed))
+        work.extend(g.sccs(_members(g, component, frozenset().union(*unserved))))
     return None
 
 
@@ -440,7 +430,3 @@ def _members(g: IntGraph, component: list[int], banned: StateSet) -> bytearray:
         if g.labels[v] not in banned:
             allowed[v] = 1
     return allowed
-
-
-def _set_key(states: StateSet) -> tuple[str, object]:
-    return sort_key(states)

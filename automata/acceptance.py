@@ -13,7 +13,7 @@ from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Literal
 
-from automata._base import collection
+from automata._base import collection, is_collection
 from automata.errors import InvalidConditionError
 
 State = Hashable
@@ -28,11 +28,11 @@ def _fs(states: Iterable[State]) -> StateSet:
 def _pairs(
     pairs: Iterable[tuple[Iterable[State], Iterable[State]]], kind: str
 ) -> tuple[tuple[StateSet, StateSet], ...]:
-    if isinstance(pairs, str | bytes) or not isinstance(pairs, Iterable):
+    if not is_collection(pairs):
         raise InvalidConditionError(f"{kind} pairs must be a collection of pairs, got {pairs!r}")
     result = []
     for i, pair in enumerate(pairs):
-        if isinstance(pair, str | bytes) or not isinstance(pair, Iterable):
+        if not is_collection(pair):
             raise InvalidConditionError(
                 f"{kind} pair {i} must be a pair of state sets, got {pair!r}"
             )
@@ -289,7 +289,7 @@ class Muller(Condition):
     table: frozenset[StateSet]
 
     def __init__(self, table: Iterable[Iterable[State]]) -> None:
-        if isinstance(table, str | bytes) or not isinstance(table, Iterable):
+        if not is_collection(table):
             raise InvalidConditionError(
                 f"a Muller table must be a collection of sets, got {table!r}"
             )

@@ -20,7 +20,7 @@ from automata._base import (
     sort_key,
     state_collection,
 )
-from automata._cycles import IntGraph, accepting_cycle, find_accepting_cycle, reachable
+from automata._cycles import IntGraph, accepting_cycle, find_accepting_cycle
 from automata.acceptance import Condition, Muller, Parity
 from automata.errors import (
     ConversionError,
@@ -81,10 +81,8 @@ class _OmegaAutomaton(Frozen):
         states = sorted(self.states, key=sort_key)
         g: nx.DiGraph[State] = nx.DiGraph()
         g.add_nodes_from(states)
-        rows: Mapping[State, Mapping[Symbol, object]] = self.transitions  # type: ignore[attr-defined]
         for q in states:
-            # the symbols a state has transitions on, not the whole alphabet
-            for a in sorted(rows.get(q, {}), key=sort_key):
+            for a in self._row_symbols(q):
                 for r in self._successors(q, a):
                     if not g.has_edge(q, r):
                         g.add_edge(q, r, symbol=a)
@@ -100,7 +98,9 @@ class _OmegaAutomaton(Frozen):
         raise NotImplementedError
 
     def reachable_states(self) -> frozenset[State]:
-        return frozenset(reachable(self.graph, self.initial_states()))
+        g, index = self._int_graph
+        seen = g.reach(index[q] for q in self.initial_states())
+        return frozenset(q for q, i in index.items() if seen[i])
 
     @cached_property
     def _symbols(self) -> list[Symbol]:

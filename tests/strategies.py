@@ -114,3 +114,15 @@ def all_lassos(
                 for cycle in itertools.product(alphabet, repeat=c):
                     found.add(Lasso(prefix, cycle))
     return sorted(found, key=repr)
+
+
+def assert_emptiness_is_right(
+    automaton: DeterministicOmegaAutomaton | NondeterministicOmegaAutomaton, lassos: list[Lasso]
+) -> None:
+    """The witness of ``find_accepted`` is accepted; an empty language accepts none of
+    ``lassos``."""
+    witness = automaton.find_accepted()
+    if witness is None:
+        assert not any(automaton.accepts(w) for w in lassos)
+    else:
+        assert automaton.accepts(witness)

@@ -19,7 +19,12 @@ from automata import (
     read_hoa,
     write_hoa,
 )
-from tests.strategies import ALPHABET, all_lassos, deterministic_automata
+from tests.strategies import (
+    ALPHABET,
+    all_lassos,
+    assert_emptiness_is_right,
+    deterministic_automata,
+)
 
 LASSOS = all_lassos(2, 3)
 
@@ -139,11 +144,7 @@ def test_streett_emptiness_refines_what_is_left_after_removing_unserved_requests
 @settings(max_examples=200)
 @given(deterministic_automata(kind="streett"))
 def test_every_streett_witness_is_accepted(automaton: DeterministicOmegaAutomaton) -> None:
-    witness = automaton.find_accepted()
-    if witness is None:
-        assert not any(automaton.accepts(w) for w in LASSOS)
-    else:
-        assert automaton.accepts(witness)
+    assert_emptiness_is_right(automaton, LASSOS)
 
 
 @settings(max_examples=150)
@@ -225,11 +226,7 @@ def emerson_lei_automata(draw: st.DrawFn) -> DeterministicOmegaAutomaton:
 def test_emerson_lei_emptiness_without_expansion_agrees_with_runs(
     automaton: DeterministicOmegaAutomaton,
 ) -> None:
-    witness = automaton.find_accepted()
-    if witness is None:
-        assert not any(automaton.accepts(w) for w in LASSOS)
-    else:
-        assert automaton.accepts(witness)
+    assert_emptiness_is_right(automaton, LASSOS)
 
 
 @settings(max_examples=100)

@@ -20,6 +20,7 @@ from automata import (
 from automata.convert import muller_to_parity, rabin_chain_to_parity, to_muller
 from tests.strategies import (
     all_lassos,
+    assert_emptiness_is_right,
     deterministic_automata,
     lassos,
     nondeterministic_buchi,
@@ -166,21 +167,13 @@ def test_emptiness_witness_for_each_condition() -> None:
 def test_witness_is_accepted_and_empty_accepts_nothing(
     automaton: DeterministicOmegaAutomaton,
 ) -> None:
-    witness = automaton.find_accepted()
-    if witness is None:
-        assert not any(automaton.accepts(w) for w in SMALL_LASSOS)
-    else:
-        assert automaton.accepts(witness)
+    assert_emptiness_is_right(automaton, SMALL_LASSOS)
 
 
 @settings(max_examples=100)
 @given(nondeterministic_buchi())
 def test_nba_witness_and_emptiness(automaton: NondeterministicOmegaAutomaton) -> None:
-    witness = automaton.find_accepted()
-    if witness is None:
-        assert not any(automaton.accepts(w) for w in SMALL_LASSOS)
-    else:
-        assert automaton.accepts(witness)
+    assert_emptiness_is_right(automaton, SMALL_LASSOS)
 
 
 @settings(max_examples=150)
