@@ -24,7 +24,7 @@ from gantry.config import CellConfig
 
 EMPTY_STATION, COMPLETED = -1, -2
 
-State = tuple[int, ...]  # (location, *grippers, station A, station B)
+State = tuple[int, ...]  # (location, *grippers, *stations)
 
 
 @dataclass(frozen=True)
@@ -37,12 +37,21 @@ class Bound:
     edges: int
 
 
+class BoundUnavailable(ValueError):
+    """The bound cannot be computed for this cell (the message says why)."""
+
+
+#: The bound's graph is refused beyond this many states (raise it with ``max_states``).
+MAX_BOUND_STATES = 500_000
+
+
 def _tick(config: CellConfig) -> Fraction:
+    lay = config.layout
     values = [
         *config.segment_times,
         *config.load_times,
         *config.unload_times,
-        config.processing_time,
+        *(s.processing.params[0] for s in lay.stations),
         config.error_time,
     ]
     fractions = [Fraction(str(v)) for v in values]
@@ -51,9 +60,22 @@ def _tick(config: CellConfig) -> Fraction:
     return Fraction(numerator, denominator)
 
 
-def throughput_bound(config: CellConfig | None = None) -> Bound:
-    """The exact maximum throughput of the relaxed cell (parts per hour)."""
+def throughput_bound(config: CellConfig | None = None, max_states: int = MAX_BOUND_STATES) -> Bound:
+    """The exact maximum throughput of the relaxed cell (parts per hour).
+
+    With several products the relaxation also lets the gantry choose the type of each
+    part it takes at the input (so the bound ignores the products' shares). Raises
+    :class:`BoundUnavailable` where a station's processing time is random, or where the
+    graph would exceed ``max_states`` states.
+    """
     c = config or CellConfig()
+    lay = c.layout
+    random_stations = [s.name for s in lay.stations if s.processing.kind != "constant"]
+    if random_stations:
+        raise BoundUnavailable(
+            f"the bound needs constant processing times; station(s) {', '.join(random_stations)} "
+            "have random ones"
+        )
     tick = _tick(c)
 
     def ticks(seconds: float) -> int:
@@ -64,18 +86,32 @@ def throughput_bound(config: CellConfig | None = None) -> Bound:
     seg = [ticks(t) for t in c.segment_times]
     load = [ticks(t) for t in c.load_times]
     unload = [ticks(t) for t in c.unload_times]
-    proc, err = ticks(c.processing_time), ticks(c.error_time)
+    proc = [ticks(s.processing.params[0]) for s in lay.stations]
+    err = ticks(c.error_time)
     n = c.grippers
+    positions = len(lay.positions)
+    held = [len(contents) for contents in lay.station_contents]  # parts a station may hold
+    station_at, stage_of = lay.station_at, lay.station_stage
+    source, sink = lay.input, lay.output
+    # Station encoding: EMPTY_STATION; COMPLETED - k (holding its k-th possible part);
+    # or ticks_left * held + k while processing it.
 
     def ride(a: int, b: int) -> int:
         return sum(seg[min(a, b) : max(a, b)])
 
-    def advance(stations: tuple[int, int], d: int) -> list[int]:
-        return [COMPLETED if 0 < s <= d else (s - d if s > 0 else s) for s in stations]
+    def advance(stations: tuple[int, ...], d: int) -> list[int]:
+        result = []
+        for i, s in enumerate(stations):
+            if s > 0:
+                left, k = divmod(s, held[i])
+                s = COMPLETED - k if left <= d else (left - d) * held[i] + k
+            result.append(s)
+        return result
 
     def successors(state: State) -> list[tuple[State, int, int, str]]:
-        loc, grippers, stations = state[0], list(state[1 : 1 + n]), (state[-2], state[-1])
+        loc, grippers, stations = state[0], list(state[1 : 1 + n]), state[1 + n :]
         result: list[tuple[State, int, int, str]] = []
+        here = station_at[loc]
 
         def add(
             name: str,
@@ -87,11 +123,11 @@ def throughput_bound(config: CellConfig | None = None) -> Bound:
         ) -> None:
             result.append(((new_loc, *new_grippers, *new_st), d, delivered, name))
 
-        for target in range(4):
+        for target in range(positions):
             if target != loc:
                 d = ride(loc, target)
                 add(
-                    f"move {['IN', 'A', 'B', 'OUT'][target]}",
+                    f"move {lay.positions[target]}",
                     d,
                     target,
                     grippers,
@@ -99,33 +135,49 @@ def throughput_bound(config: CellConfig | None = None) -> Bound:
                     0,
                 )
         for g in range(n):
-            if grippers[g] == 0 and (
-                loc == 0 or (loc in (1, 2) and stations[loc - 1] == COMPLETED)
-            ):
-                st = advance(stations, load[g])
-                new = list(grippers)
-                new[g] = 1 if loc == 0 else 2
-                if loc in (1, 2):
-                    st[loc - 1] = EMPTY_STATION
-                add(f"load gripper {g + 1}", load[g], loc, new, st, 0)
-            if grippers[g] == 2 and loc == 3:
+            content = grippers[g]
+            if content == 0:
+                if loc == source:
+                    for start in lay.start_content:  # the relaxation: any product
+                        new = list(grippers)
+                        new[g] = start
+                        add(
+                            f"load gripper {g + 1}",
+                            load[g],
+                            loc,
+                            new,
+                            advance(stations, load[g]),
+                            0,
+                        )
+                elif here >= 0 and stations[here] <= COMPLETED:
+                    st = advance(stations, load[g])
+                    new = list(grippers)
+                    new[g] = lay.station_contents[here][COMPLETED - stations[here]]
+                    st[here] = EMPTY_STATION
+                    add(f"load gripper {g + 1}", load[g], loc, new, st, 0)
+            elif loc == sink and lay.finished[content]:
                 new = list(grippers)
                 new[g] = 0
                 add(f"unload gripper {g + 1}", unload[g], loc, new, advance(stations, unload[g]), 1)
-            if grippers[g] == 1 and loc in (1, 2) and stations[loc - 1] == EMPTY_STATION:
+            elif (
+                here >= 0
+                and stations[here] == EMPTY_STATION
+                and lay.next_stage[content] == stage_of[here]
+            ):
                 new = list(grippers)
                 new[g] = 0
                 st = advance(stations, unload[g])
-                st[loc - 1] = proc
+                k = lay.station_contents[here].index(lay.processed[content])
+                st[here] = proc[here] * held[here] + k
                 add(f"unload gripper {g + 1}", unload[g], loc, new, st, 0)
-        busy = [s for s in stations if s > 0]
+        busy = [s // held[i] for i, s in enumerate(stations) if s > 0]
         if busy:
             d = min(busy)
             add("wait", d, loc, grippers, advance(stations, d), 0)
         add("idle (error)", err, loc, grippers, advance(stations, err), 0)
         return result
 
-    start: State = (0, *([0] * n), EMPTY_STATION, EMPTY_STATION)
+    start: State = (source, *([0] * n), *([EMPTY_STATION] * len(lay.stations)))
     index: dict[State, int] = {start: 0}
     nodes: list[State] = [start]
     out: list[list[tuple[int, int, int, str]]] = []
@@ -135,6 +187,11 @@ def throughput_bound(config: CellConfig | None = None) -> Bound:
         edges = []
         for succ, d, delivered, name in successors(state):
             if succ not in index:
+                if len(nodes) >= max_states:
+                    raise BoundUnavailable(
+                        f"the bound's graph has more than {max_states:,} states "
+                        f"({len(out):,} expanded so far); raise the limit to compute it"
+                    )
                 index[succ] = len(nodes)
                 nodes.append(succ)
                 queue.append(succ)

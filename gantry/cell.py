@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import math
 import random
+from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from gantry.config import POSITIONS, CellConfig
+from gantry.config import POSITIONS, CellConfig, Layout
 
 INF = math.inf
 
@@ -36,6 +37,7 @@ ERROR_REASONS = (
     "unload of an unprocessed part at the output conveyor",
     "unload of a processed part onto a station",
     "wait while a load or unload is possible",
+    "unload onto a station of a stage the part does not need next",
 )
 (
     _,
@@ -49,70 +51,83 @@ ERROR_REASONS = (
     E_UNPROCESSED_AT_OUT,
     E_PROCESSED_ONTO_STATION,
     E_WAIT,
+    E_WRONG_STAGE,
 ) = range(len(ERROR_REASONS))
 
-# Rewards of Table 9.3.
-R_LOAD_IN, R_UNLOAD_STATION, R_LOAD_STATION, R_DELIVER = 1.0, 2.0, 1.0, 5.0
 
-
-def action_names(grippers: int) -> tuple[str, ...]:
-    moves = tuple(f"move {p}" for p in POSITIONS)
+def action_names(grippers: int, positions: tuple[str, ...] = POSITIONS) -> tuple[str, ...]:
+    moves = tuple(f"move {p}" for p in positions)
     loads = tuple(f"load gripper {g + 1}" for g in range(grippers))
     unloads = tuple(f"unload gripper {g + 1}" for g in range(grippers))
     return (*moves, *loads, *unloads, "wait")
 
 
+_THESIS = CellConfig().layout
+
+
 def judge(
     action: int,
     location: int,
-    part_available: bool,
-    stations: tuple[int, int] | list[int],
+    head: int,
+    stations: tuple[int, ...] | list[int],
     grippers: tuple[int, ...] | list[int],
     wait_rule: str = "here",
+    layout: Layout | None = None,
+    parts: tuple[int, ...] | list[int] | None = None,
 ) -> tuple[int, int, int]:
     """The verdict on ``action`` in a state, for any (also hypothetical) grippers.
 
-    Returns ``(error, gripper, new_content)``: ``error`` is 0 or an index into
-    ERROR_REASONS; ``gripper`` the gripper whose content becomes ``new_content`` (-1:
-    none). The simulator and the labelling functions both use this one rule, so that
-    labels computed for counterfactual machine states match what the cell would do.
+    ``head`` is the content a load at the input conveyor gives (0: no part waiting; in a
+    one-product cell ``True`` will do), ``stations`` the stations' statuses, ``parts``
+    the content each station's part is picked up as (it may be left out in a
+    one-product cell). Returns ``(error, gripper, new_content)``: ``error`` is 0 or an
+    index into ERROR_REASONS; ``gripper`` the gripper whose content becomes
+    ``new_content`` (-1: none). The simulator and the labelling functions both use this
+    one rule, so that labels computed for counterfactual machine states match what the
+    cell would do.
     """
+    lay = layout or _THESIS
     n = len(grippers)
-    if action < 4:
+    moves = lay.n_moves
+    if action < moves:
         return (E_MOVE_SELF, -1, 0) if action == location else (OK, -1, 0)
-    if action < 4 + n:
-        g = action - 4
+    station = lay.station_at[location]
+    if action < moves + n:
+        g = action - moves
         if grippers[g] != EMPTY:
             return E_LOAD_FULL, -1, 0
-        if location == IN:
-            return (OK, g, UNPROCESSED) if part_available else (E_LOAD_NOTHING, -1, 0)
-        if location == OUT or stations[location - 1] != S_COMPLETED:
+        if location == lay.input:
+            return (OK, g, int(head)) if head else (E_LOAD_NOTHING, -1, 0)
+        if station < 0 or stations[station] != S_COMPLETED:
             return E_LOAD_NOTHING, -1, 0
-        return OK, g, PROCESSED
-    if action < 4 + 2 * n:
-        g = action - 4 - n
+        part = parts[station] if parts is not None else lay.station_contents[station][0]
+        return OK, g, part
+    if action < moves + 2 * n:
+        g = action - moves - n
         content = grippers[g]
         if content == EMPTY:
             return E_UNLOAD_EMPTY, -1, 0
-        if location == IN:
+        if location == lay.input:
             return E_UNLOAD_AT_IN, -1, 0
-        if location == OUT:
-            return (OK, g, EMPTY) if content == PROCESSED else (E_UNPROCESSED_AT_OUT, -1, 0)
-        status = stations[location - 1]
+        if location == lay.output:
+            return (OK, g, EMPTY) if lay.finished[content] else (E_UNPROCESSED_AT_OUT, -1, 0)
+        status = stations[station]
         if status == S_FAILED:
             return E_UNLOAD_FAILED, -1, 0
         if status != S_EMPTY:
             return E_UNLOAD_OCCUPIED, -1, 0
-        if content == PROCESSED:
+        if lay.finished[content]:
             return E_PROCESSED_ONTO_STATION, -1, 0
+        if lay.next_stage[content] != lay.station_stage[station]:
+            return E_WRONG_STAGE, -1, 0
         return OK, g, EMPTY
     # wait
     if wait_rule == "never":
         return OK, -1, 0
-    places = (location,) if wait_rule == "here" else (IN, A, B, OUT)
+    places = (location,) if wait_rule == "here" else range(moves)
     for place in places:
-        for other in range(4, 4 + 2 * n):
-            if judge(other, place, part_available, stations, grippers)[0] == OK:
+        for other in range(moves, moves + 2 * n):
+            if judge(other, place, head, stations, grippers, "never", lay, parts)[0] == OK:
                 return E_WAIT, -1, 0
     return OK, -1, 0
 
@@ -131,20 +146,34 @@ class Outcome(NamedTuple):
 
 @dataclass(frozen=True, slots=True)
 class CellState:
-    """The cell's state, readable at any time (thesis Table 9.2, plus the clock)."""
+    """The cell's state, readable at any time (thesis Table 9.2, plus the clock).
+
+    ``stations`` holds each station's status in the order of ``config.layout``;
+    ``station_parts`` the content each station's part will be picked up as (``""``:
+    none) and ``next_part`` the product at the head of the input queue (``""``: none),
+    which matter in cells with several products or stages."""
 
     time: float
-    location: str  # "IN", "A", "B" or "OUT"
+    location: str
     part_available: bool
     queue_length: int
-    grippers: tuple[str, ...]  # "empty", "unprocessed" or "processed"
-    stations: tuple[str, str]  # "empty", "in_progress", "completed" or "failed"
+    grippers: tuple[str, ...]  # content names: "empty", "unprocessed", "processed", ...
+    stations: tuple[str, ...]  # "empty", "in_progress", "completed" or "failed"
     delivered: int
+    station_parts: tuple[str, ...] = ()
+    next_part: str = ""
 
     @property
     def key(self) -> tuple[object, ...]:
         """The observable part (what the observation encodes), without clock and queue."""
-        return (self.location, self.part_available, self.grippers, self.stations)
+        return (
+            self.location,
+            self.part_available,
+            self.grippers,
+            self.stations,
+            self.station_parts,
+            self.next_part,
+        )
 
 
 class Snapshot(NamedTuple):
@@ -159,6 +188,8 @@ class GantryCell:
         "_done_at",
         "_fail_at",
         "_next_event",
+        "_proc_time",
+        "_queue_types",
         "_repair_at",
         "_rng",
         "_ttf_left",
@@ -166,8 +197,10 @@ class GantryCell:
         "delivered",
         "failure_count",
         "grippers",
+        "layout",
         "location",
         "next_arrival",
+        "parts",
         "queue",
         "stations",
         "time",
@@ -175,38 +208,56 @@ class GantryCell:
 
     def __init__(self, config: CellConfig | None = None, seed: int | None = None) -> None:
         self.config = config or CellConfig()
+        self.layout = self.config.layout
         self._rng = random.Random(seed)
         self.reset(seed)
 
     # ------------------------------------------------------------------ state
     def reset(self, seed: int | None = None) -> None:
-        """The initial state: at IN, nothing anywhere (thesis Table 9.2)."""
+        """The initial state: at the input, nothing anywhere (thesis Table 9.2)."""
         if seed is not None:
             self._rng.seed(seed)
-        c = self.config
+        c, lay = self.config, self.layout
+        m = len(lay.stations)
         self.time = 0.0
-        self.location = IN
+        self.location = lay.input
         self.queue = 0
+        self._queue_types: deque[int] = deque()
         self.grippers = [EMPTY] * c.grippers
-        self.stations = [S_EMPTY, S_EMPTY]
+        self.stations = [S_EMPTY] * m
+        self.parts = [EMPTY] * m
         self.delivered = 0
         self.failure_count = 0
-        self._done_at = [INF, INF]
-        self._fail_at = [INF, INF]
-        self._repair_at = [INF, INF]
-        self._ttf_left = [self._time_to_failure(), self._time_to_failure()]
+        self._done_at = [INF] * m
+        self._fail_at = [INF] * m
+        self._repair_at = [INF] * m
+        self._proc_time = [0.0] * m
+        self._ttf_left = [self._time_to_failure(i) for i in range(m)]
         self.next_arrival = self._interarrival() if c.first_arrival_random else 0.0
         self._update_next_event()
 
+    @property
+    def head(self) -> int:
+        """The content a load at the input gives now (0: no part waiting)."""
+        if not self.queue:
+            return EMPTY
+        starts = self.layout.start_content
+        return starts[self._queue_types[0]] if len(starts) > 1 else starts[0]
+
     def state(self) -> CellState:
+        lay = self.layout
+        names = lay.content_names
+        head = self.head
         return CellState(
             time=self.time,
-            location=POSITIONS[self.location],
+            location=lay.positions[self.location],
             part_available=self.queue > 0,
             queue_length=self.queue,
-            grippers=tuple(GRIPPER_NAMES[g] for g in self.grippers),
-            stations=(STATION_NAMES[self.stations[0]], STATION_NAMES[self.stations[1]]),
+            grippers=tuple(names[g] for g in self.grippers),
+            stations=tuple(STATION_NAMES[s] for s in self.stations),
             delivered=self.delivered,
+            station_parts=tuple(names[p] if p else "" for p in self.parts),
+            next_part=lay.products[lay.contents[head][0]].name if head else "",
         )
 
     def snapshot(self) -> Snapshot:
@@ -216,13 +267,16 @@ class GantryCell:
                 self.time,
                 self.location,
                 self.queue,
+                tuple(self._queue_types),
                 tuple(self.grippers),
                 tuple(self.stations),
+                tuple(self.parts),
                 self.delivered,
                 self.failure_count,
                 tuple(self._done_at),
                 tuple(self._fail_at),
                 tuple(self._repair_at),
+                tuple(self._proc_time),
                 tuple(self._ttf_left),
                 self.next_arrival,
             ),
@@ -234,34 +288,44 @@ class GantryCell:
             self.time,
             self.location,
             self.queue,
+            queue_types,
             grippers,
             stations,
+            parts,
             self.delivered,
             self.failure_count,
             done_at,
             fail_at,
             repair_at,
+            proc_time,
             ttf_left,
             self.next_arrival,
         ) = snapshot.fields  # type: ignore[assignment]
+        self._queue_types = deque(queue_types)  # type: ignore[call-overload]
         self.grippers = list(grippers)  # type: ignore[call-overload]
         self.stations = list(stations)  # type: ignore[call-overload]
+        self.parts = list(parts)  # type: ignore[call-overload]
         self._done_at = list(done_at)  # type: ignore[call-overload]
         self._fail_at = list(fail_at)  # type: ignore[call-overload]
         self._repair_at = list(repair_at)  # type: ignore[call-overload]
+        self._proc_time = list(proc_time)  # type: ignore[call-overload]
         self._ttf_left = list(ttf_left)  # type: ignore[call-overload]
         self._rng.setstate(snapshot.rng_state)  # type: ignore[arg-type]
         self._update_next_event()
 
     def set_grippers(self, contents: tuple[int, ...] | list[int]) -> None:
         """Replace the grippers' contents (for counterfactual replays from a snapshot)."""
-        if len(contents) != self.config.grippers or any(c not in (0, 1, 2) for c in contents):
-            raise ValueError(f"gripper contents must be {self.config.grippers} values in 0..2")
+        k = len(self.layout.contents)
+        if len(contents) != self.config.grippers or any(not 0 <= c < k for c in contents):
+            raise ValueError(
+                f"gripper contents must be {self.config.grippers} values in 0..{k - 1}"
+            )
         self.grippers = list(contents)
 
     def fail_station(self, station: int, repair_after: float) -> None:
-        """Fail station 0 (A) or 1 (B) now, repaired ``repair_after`` seconds later
-        (scripted scenarios; the part on it is lost at repair, as with any failure)."""
+        """Fail ``station`` (an index into the layout's stations; A is 0, B is 1) now,
+        repaired ``repair_after`` seconds later (scripted scenarios; the part on it is
+        lost at repair, as with any failure)."""
         self.stations[station] = S_FAILED
         self._done_at[station] = self._fail_at[station] = INF
         self._repair_at[station] = self.time + repair_after
@@ -274,21 +338,29 @@ class GantryCell:
 
     # ------------------------------------------------------------------ randomness
     def _interarrival(self) -> float:
-        c = self.config
-        return c.interarrival_low + (c.interarrival_high - c.interarrival_low) * self._rng.random()
+        return self.layout.arrival.sample(self._rng)
 
-    def _time_to_failure(self) -> float:
-        return self._rng.expovariate(1.0 / self.config.mtbf) if self.config.failures else INF
+    def _product(self) -> int:
+        shares = self.layout.cumulative_shares
+        if len(shares) == 1:
+            return 0  # no draw: a one-product cell keeps the thesis cell's random stream
+        u = self._rng.random()
+        return next((k for k, s in enumerate(shares) if u < s), len(shares) - 1)
 
-    def _repair_time(self) -> float:
-        k = self.config.repair_erlang_k
-        rate = k / self.config.mttr
-        return sum(self._rng.expovariate(rate) for _ in range(k))
+    def _time_to_failure(self, i: int) -> float:
+        failure = self.layout.stations[i].failure
+        if not self.config.failures or failure is None:
+            return INF
+        return failure.time_to_failure.sample(self._rng)
+
+    def _repair_time(self, i: int) -> float:
+        failure = self.layout.stations[i].failure
+        assert failure is not None
+        return failure.repair.sample(self._rng)
 
     # ------------------------------------------------------------------ events
     def _update_next_event(self) -> None:
-        d, f, r = self._done_at, self._fail_at, self._repair_at
-        self._next_event = min(self.next_arrival, d[0], f[0], r[0], d[1], f[1], r[1])
+        self._next_event = min(self.next_arrival, *self._done_at, *self._fail_at, *self._repair_at)
 
     def _fire_next(self) -> tuple[bool, int, int]:
         """Process the earliest event; returns (observable change, failure bit, repair bit)."""
@@ -298,25 +370,28 @@ class GantryCell:
         if t == self.next_arrival:
             observable = self.queue == 0
             self.queue += 1
+            if len(self.layout.products) > 1:
+                self._queue_types.append(self._product())
             self.next_arrival = t + self._interarrival()
         else:
-            for i in (0, 1):
+            for i in range(len(self.stations)):
                 if t == self._fail_at[i]:
                     self.stations[i] = S_FAILED
                     self._done_at[i] = self._fail_at[i] = INF
-                    self._repair_at[i] = t + self._repair_time()
+                    self._repair_at[i] = t + self._repair_time(i)
                     self.failure_count += 1
                     failed = 1 << i
                     break
                 if t == self._done_at[i]:
                     self.stations[i] = S_COMPLETED
                     self._done_at[i] = INF
-                    self._ttf_left[i] -= self.config.processing_time
+                    self._ttf_left[i] -= self._proc_time[i]
                     break
                 if t == self._repair_at[i]:
                     self.stations[i] = S_EMPTY  # the part is lost
+                    self.parts[i] = EMPTY
                     self._repair_at[i] = INF
-                    self._ttf_left[i] = self._time_to_failure()
+                    self._ttf_left[i] = self._time_to_failure(i)
                     repaired = 1 << i
                     break
             observable = True
@@ -332,33 +407,44 @@ class GantryCell:
         self.time = until
         return failed, repaired
 
-    def _start_processing(self, i: int) -> None:
-        c = self.config
+    def _start_processing(self, i: int, content: int) -> None:
         self.stations[i] = S_IN_PROGRESS
-        self._done_at[i] = self.time + c.processing_time
+        self.parts[i] = self.layout.processed[content]
+        duration = self.layout.stations[i].processing.sample(self._rng)
+        self._proc_time[i] = duration
+        self._done_at[i] = self.time + duration
         left = self._ttf_left[i]
-        self._fail_at[i] = self.time + left if left < c.processing_time else INF
+        self._fail_at[i] = self.time + left if left < duration else INF
         self._update_next_event()
 
     # ------------------------------------------------------------------ acting
     def step(self, action: int) -> Outcome:
-        """Carry out ``action`` (0-3 move IN/A/B/OUT, then loads, unloads, wait)."""
-        c = self.config
+        """Carry out ``action``: moves to each position, then loads, unloads, wait."""
+        c, lay = self.config, self.layout
         n = c.grippers
-        if not 0 <= action < 5 + 2 * n:
-            raise ValueError(f"action must be in 0..{4 + 2 * n}, not {action!r}")
+        moves = lay.n_moves
+        if not 0 <= action < moves + 1 + 2 * n:
+            raise ValueError(f"action must be in 0..{moves + 2 * n}, not {action!r}")
         start = self.time
         error, gripper, content = judge(
-            action, self.location, self.queue > 0, self.stations, self.grippers, c.wait_rule
+            action,
+            self.location,
+            self.head,
+            self.stations,
+            self.grippers,
+            c.wait_rule,
+            lay,
+            self.parts,
         )
         reward = 0.0
         delivered = False
+        rewards = lay.rewards
         if error:
             failed, repaired = self._advance(start + c.error_time)
-        elif action < 4:
-            failed, repaired = self._advance(start + c.ride_time(self.location, action))
+        elif action < moves:
+            failed, repaired = self._advance(start + lay.ride[self.location][action])
             self.location = action
-        elif action == 4 + 2 * n:  # wait
+        elif action == moves + 2 * n:  # wait
             failed = repaired = 0
             deadline = start + c.wait_timeout
             while True:
@@ -370,25 +456,30 @@ class GantryCell:
                 repaired |= r
                 if observable:
                     break
-        elif action < 4 + n:  # load
+        elif action < moves + n:  # load
             failed, repaired = self._advance(start + c.load_times[gripper])
             self.grippers[gripper] = content
-            if self.location == IN:
+            if self.location == lay.input:
                 self.queue -= 1
-                reward = R_LOAD_IN
+                if self._queue_types:
+                    self._queue_types.popleft()
+                reward = rewards.load_input
             else:
-                self.stations[self.location - 1] = S_EMPTY
-                reward = R_LOAD_STATION
+                station = lay.station_at[self.location]
+                self.stations[station] = S_EMPTY
+                self.parts[station] = EMPTY
+                reward = rewards.load_station
         else:  # unload
+            held = self.grippers[gripper]
             failed, repaired = self._advance(start + c.unload_times[gripper])
             self.grippers[gripper] = EMPTY
-            if self.location == OUT:
+            if self.location == lay.output:
                 self.delivered += 1
                 delivered = True
-                reward = R_DELIVER
+                reward = rewards.deliver
             else:
-                self._start_processing(self.location - 1)
-                reward = R_UNLOAD_STATION
+                self._start_processing(lay.station_at[self.location], held)
+                reward = rewards.unload_station
         return Outcome(
             reward,
             self.time - start,
@@ -401,9 +492,9 @@ class GantryCell:
 
     def action_mask(self) -> list[bool]:
         """Which actions are not errors now."""
-        c = self.config
-        loc, avail, stations, grippers = self.location, self.queue > 0, self.stations, self.grippers
+        c, lay = self.config, self.layout
+        loc, head, stations, grippers = self.location, self.head, self.stations, self.grippers
         return [
-            judge(a, loc, avail, stations, grippers, c.wait_rule)[0] == OK
+            judge(a, loc, head, stations, grippers, c.wait_rule, lay, self.parts)[0] == OK
             for a in range(c.n_actions)
         ]

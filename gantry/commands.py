@@ -9,6 +9,10 @@ from __future__ import annotations
 import argparse
 
 APPROACHES = ("adjusted", "original", "basic")
+CELL_HELP = (
+    "the cell: a cell file (TOML, see docs/gantry.md) or a shipped cell's name: thesis, "
+    "running-example, three-stations, flow-line, flow-shop, large (default: thesis)"
+)
 
 
 def train_parser() -> argparse.ArgumentParser:
@@ -16,6 +20,7 @@ def train_parser() -> argparse.ArgumentParser:
         prog="gantry-train", description="Train an approach on the cell.", allow_abbrev=False
     )
     parser.add_argument("--approach", choices=APPROACHES, default="adjusted")
+    parser.add_argument("--cell", help=CELL_HELP)
     parser.add_argument(
         "--preset",
         default="thesis",

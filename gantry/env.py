@@ -1,5 +1,6 @@
-"""Gymnasium environments of the gantry cell: ``gantry/Cell-v0`` (two grippers) and
-``gantry/RunningExample-v0`` (one gripper)."""
+"""Gymnasium environments of the gantry cell: ``gantry/Cell-v0`` (two grippers),
+``gantry/RunningExample-v0`` (one gripper) and any cell a :class:`CellConfig` or a cell
+file describes."""
 
 from __future__ import annotations
 
@@ -9,20 +10,36 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from gantry.cell import ERROR_REASONS, OK, CellState, GantryCell, Snapshot, action_names
-from gantry.config import POSITIONS, CellConfig
+from gantry.cell import (
+    ERROR_REASONS,
+    OK,
+    STATION_NAMES,
+    CellState,
+    GantryCell,
+    Snapshot,
+    action_names,
+)
+from gantry.config import CellConfig
 
 Observation = NDArray[np.float32]
 
 
 def observation_labels(config: CellConfig, include_grippers: bool = True) -> list[str]:
     """The meaning of each observation entry, in order."""
-    labels = [f"location={p}" for p in POSITIONS] + ["part_available"]
+    lay = config.layout
+    labels = [f"location={p}" for p in lay.positions]
+    if len(lay.products) == 1:
+        labels.append("part_available")
+    else:
+        labels += [f"next_part={p.name}" for p in lay.products]
     if include_grippers:
         for g in range(config.grippers):
-            labels += [f"gripper{g + 1}={c}" for c in ("empty", "unprocessed", "processed")]
-    for station in ("A", "B"):
-        labels += [f"station{station}={s}" for s in ("empty", "in_progress", "completed", "failed")]
+            labels += [f"gripper{g + 1}={c}" for c in lay.content_names]
+    for i, station in enumerate(lay.station_names):
+        labels += [f"station{station}={s}" for s in STATION_NAMES]
+        products = lay.station_products[i]
+        if len(products) > 1:
+            labels += [f"station{station} holds {lay.products[k].name}" for k in products]
     return labels
 
 
@@ -30,11 +47,13 @@ class GantryEnv(gym.Env[Observation, int]):
     """The cell as a continuing task: ``terminated`` is always False; the episode's time
     limit (``config.episode_length``) sets ``truncated``.
 
-    Observation (float32, see :func:`observation_labels`): one-hot location (4), part
-    available at IN (1), one-hot content of each gripper (3 each; left out with
-    ``include_grippers=False``, as in the reward-machine approaches), one-hot status of
-    stations A and B (4 each). Actions: move IN/A/B/OUT, load per gripper, unload per
-    gripper, wait. Rewards: thesis Table 9.3.
+    Observation (float32, see :func:`observation_labels`): one-hot location (4 in the
+    thesis's cell), part available at the input (1; one-hot product at the head of the
+    queue when there are several), one-hot content of each gripper (3 each; left out
+    with ``include_grippers=False``, as in the reward-machine approaches), one-hot
+    status of each station (4 each; and one-hot product on it where several products
+    visit it). Actions: move to each position, load per gripper, unload per gripper,
+    wait. Rewards: thesis Table 9.3 (``config.rewards``).
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012 (Gymnasium's convention)
@@ -52,7 +71,15 @@ class GantryEnv(gym.Env[Observation, int]):
         size = len(observation_labels(self.config, include_grippers))
         self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(size,), dtype=np.float32)
         self.action_space = gym.spaces.Discrete(self.config.n_actions)  # type: ignore[assignment]
-        self.action_labels = action_names(self.config.grippers)
+        self.action_labels = action_names(self.config.grippers, self.config.positions)
+        lay = self.config.layout
+        self._radix = (
+            len(lay.positions),
+            len(lay.contents),
+            len(lay.contents),
+            4,
+            len(lay.contents),
+        )
         # Per observable state (a small finite set): observation, mask, names.
         self._entries: dict[int, _Entry] = {}
 
@@ -72,27 +99,38 @@ class GantryEnv(gym.Env[Observation, int]):
             "duration": outcome.duration,
             "error": ERROR_REASONS[outcome.error] if outcome.error else None,
             "delivered": outcome.delivered,
-            "failures": _STATIONS[outcome.failures],
-            "repairs": _STATIONS[outcome.repairs],
+            "failures": self._stations_of(outcome.failures),
+            "repairs": self._stations_of(outcome.repairs),
             "action_mask": entry.mask.copy(),
             "state": self._state(entry),
         }
         return entry.obs.copy(), outcome.reward, False, outcome.truncated, info
 
+    def _stations_of(self, bits: int) -> tuple[str, ...]:
+        if not bits:
+            return ()
+        names = self.config.layout.station_names
+        return tuple(name for i, name in enumerate(names) if bits >> i & 1)
+
     def render(self) -> str | None:
         s = self.cell.state()
+        names = self.config.layout.station_names
+        stations = " ".join(f"{n}={status}" for n, status in zip(names, s.stations, strict=True))
         return (
-            f"t={s.time:7.1f}s at {s.location:3s} IN:{s.queue_length} grippers={s.grippers} "
-            f"A={s.stations[0]} B={s.stations[1]} delivered={s.delivered}"
+            f"t={s.time:7.1f}s at {s.location:3s} {self.config.input}:{s.queue_length} "
+            f"grippers={s.grippers} {stations} delivered={s.delivered}"
         )
 
     # ------------------------------------------------------------------ masks, replays
     def _key(self) -> int:
         c = self.cell
-        key = c.location * 2 + (c.queue > 0)
+        _, heads, contents, statuses, parts = self._radix
+        key = c.location * heads + c.head
         for g in c.grippers:
-            key = key * 3 + g
-        return (key * 4 + c.stations[0]) * 4 + c.stations[1]
+            key = key * contents + g
+        for status, part in zip(c.stations, c.parts, strict=True):
+            key = (key * statuses + status) * parts + part
+        return key
 
     def _entry(self) -> _Entry:
         key = self._key()
@@ -106,6 +144,8 @@ class GantryEnv(gym.Env[Observation, int]):
                 state.part_available,
                 state.grippers,
                 state.stations,
+                state.station_parts,
+                state.next_part,
             )
         return entry
 
@@ -119,6 +159,8 @@ class GantryEnv(gym.Env[Observation, int]):
             entry.grippers,
             entry.stations,
             c.delivered,
+            entry.station_parts,
+            entry.next_part,
         )
 
     def action_masks(self) -> NDArray[np.int8]:
@@ -130,12 +172,22 @@ class GantryEnv(gym.Env[Observation, int]):
 
     def encode(self, state: CellState) -> Observation:
         """The observation of a structured state."""
-        values = [float(state.location == p) for p in POSITIONS] + [float(state.part_available)]
+        lay = self.config.layout
+        values = [float(state.location == p) for p in lay.positions]
+        if len(lay.products) == 1:
+            values.append(float(state.part_available))
+        else:
+            values += [float(state.next_part == p.name) for p in lay.products]
         if self.include_grippers:
             for content in state.grippers:
-                values += [float(content == c) for c in ("empty", "unprocessed", "processed")]
-        for status in state.stations:
-            values += [float(status == s) for s in ("empty", "in_progress", "completed", "failed")]
+                values += [float(content == c) for c in lay.content_names]
+        parts = state.station_parts or ("",) * len(state.stations)
+        for i, status in enumerate(state.stations):
+            values += [float(status == s) for s in STATION_NAMES]
+            products = lay.station_products[i]
+            if len(products) > 1:
+                held = lay.product_of_content(parts[i])
+                values += [float(held == k) for k in products]
         return np.array(values, dtype=np.float32)
 
     def snapshot(self) -> Snapshot:
@@ -165,13 +217,12 @@ class GantryEnv(gym.Env[Observation, int]):
             self.cell.restore(current)
 
 
-_STATIONS: tuple[tuple[str, ...], ...] = ((), ("A",), ("B",), ("A", "B"))
-
-
 class _Entry(NamedTuple):
     obs: Observation
     mask: NDArray[np.int8]
     location: str
     part_available: bool
     grippers: tuple[str, ...]
-    stations: tuple[str, str]
+    stations: tuple[str, ...]
+    station_parts: tuple[str, ...]
+    next_part: str

@@ -18,15 +18,16 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from gantry.cell import GRIPPER_NAMES, CellState, GantryCell, action_names
+from gantry.cell import CellState, GantryCell
+from gantry.cellfile import cell_settings, run_cell
 from gantry.commands import APPROACHES, eval_parser, train_parser
-from gantry.config import CellConfig
+from gantry.config import CellConfig, ConfigError, Distribution
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
 from gantry.evaluation import Baseline, EpisodeResult, EvalPolicy, compare, play, summary
 from gantry.labelling import GantryLabelling
+from gantry.machine import machine_for
 from gantry.progress import Progress
-from rewardmachines import builtin
 from rl import DQNConfig, RewardMachineEnv
 from rl.dqn import PRESETS, TrainingDiverged, load_model
 from rl.seeds import episode_seed, episode_seeds
@@ -34,7 +35,16 @@ from rl.seeds import episode_seed, episode_seeds
 #: What torch.load, pickle and json raise on a truncated, empty or foreign file.
 UNREADABLE = (OSError, ValueError, KeyError, TypeError, RuntimeError, EOFError, UnpicklingError)
 #: The options that define a run, which --resume takes from its settings.json.
-RUN_OPTIONS = ("--approach", "--preset", "--crm", "--seed", "--double-dqn", "--select", "--learner")
+RUN_OPTIONS = (
+    "--approach",
+    "--cell",
+    "--preset",
+    "--crm",
+    "--seed",
+    "--double-dqn",
+    "--select",
+    "--learner",
+)
 #: The files of a run folder: a folder holding any of them is never trained into anew.
 RUN_FILES = ("settings.json", "metrics.jsonl", "checkpoint.pt", "application_model.pt")
 #: What ``--learner tabular`` changes in the approach's preset: epsilon falls per action
@@ -60,7 +70,7 @@ def make_env(
     labelling = GantryLabelling(config)
     return RewardMachineEnv(
         cell,
-        builtin("gantry" if config.grippers == 2 else "running-example"),
+        machine_for(config),
         labelling,
         mode="adjusted" if approach == "adjusted" else "original",
         crm=crm,  # type: ignore[arg-type]
@@ -89,7 +99,7 @@ def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
     (two grippers; none for other cells)."""
     cell = env.env if isinstance(env, RewardMachineEnv) else env
     assert isinstance(cell, GantryEnv)
-    if cell.config.grippers != 2:
+    if cell.config.grippers != 2 or not cell.config.layout.is_thesis_shaped:
         return {}
     if not isinstance(env, RewardMachineEnv):
         return {name: cell.encode(state) for name, state in PROBE_STATES.items()}
@@ -97,7 +107,9 @@ def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
     return {
         name: env.observation_of(
             cell.encode(state),
-            labelling.machine_state(tuple(GRIPPER_NAMES.index(g) for g in state.grippers)),
+            labelling.machine_state(
+                tuple(cell.config.layout.content_names.index(g) for g in state.grippers)
+            ),
         )
         for name, state in PROBE_STATES.items()
     }
@@ -132,6 +144,12 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--seed must be non-negative, not {args.seed}")
     if args.tensorboard and (problem := tensorboard_missing()) is not None:
         parser.error(problem)
+    cell: dict[str, str] | None = None
+    if args.cell is not None:
+        try:
+            cell = cell_settings(args.cell)
+        except ConfigError as error:
+            parser.error(f"--cell: {error}")
     out = Path(args.out)
     preset = DQNConfig.preset(args.approach, args.preset)
     if args.learner == "tabular":
@@ -152,6 +170,8 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         "learner": args.learner,
         "dqn": dataclasses.asdict(config),
     }
+    if cell is not None:
+        settings["cell"] = cell
     restart = False
     if args.resume:
         if not (out / "settings.json").exists():
@@ -160,6 +180,7 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         restart = not (out / "checkpoint.pt").exists()
         try:
             saved = json.loads((out / "settings.json").read_text())
+            run_cell(saved, str(out / "settings.json"))
             settings = saved
             config = DQNConfig(
                 **{
@@ -167,6 +188,8 @@ def train_main(argv: Sequence[str] | None = None) -> int:
                     "episodes": episodes if args.episodes else saved["dqn"]["episodes"],
                 }
             )
+        except ConfigError as error:
+            parser.error(f"--resume: {error}")
         except (OSError, ValueError, KeyError, TypeError) as error:
             parser.error(f"--resume: {out / 'settings.json'} cannot be read: {error}")
     else:
@@ -218,9 +241,10 @@ def run_training(
     from rl.dqn import Trainer
     from rl.qlearning import TabularTrainer
 
-    env = make_env(settings["approach"], settings["crm"])
+    cell = run_cell(settings, str(out / "settings.json"))
+    env = make_env(settings["approach"], settings["crm"], cell)
     # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval does.
-    review_env = make_env("basic" if settings["approach"] == "basic" else "adjusted", None)
+    review_env = make_env("basic" if settings["approach"] == "basic" else "adjusted", None, cell)
     kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
     trainer = kind(env, config, out, probes=probe_inputs(env), review_env=review_env)
     if resume:
@@ -322,8 +346,9 @@ class LearnedPolicy:
         settings = json.loads((out / "settings.json").read_text())
         self.approach = settings["approach"]
         self.learner = settings.get("learner", "dqn")
+        self.cell = run_cell(settings, str(out / "settings.json"))
         self.eval_approach = "basic" if self.approach == "basic" else "adjusted"
-        env = make_env(self.eval_approach, None)
+        env = make_env(self.eval_approach, None, self.cell)
         assert isinstance(env.observation_space, gym.spaces.Box)
         self.masked = False
         self.forward: Callable[[Any], NDArray[Any]]
@@ -336,7 +361,8 @@ class LearnedPolicy:
             config = DQNConfig(**settings["dqn"])
             self.masked = self.approach == "basic" and config.mask != "none"
             inputs = int(env.observation_space.shape[0])
-            net = load_model(out / "application_model.pt", inputs, 9, config)
+            actions = int(env.action_space.n)  # type: ignore[attr-defined]
+            net = load_model(out / "application_model.pt", inputs, actions, config)
             self.forward = lambda obs: net.forward(np.asarray(obs, np.float32)[None])[0]
 
     def make_env(self, config: CellConfig) -> gym.Env[Any, int]:
@@ -352,8 +378,25 @@ class LearnedPolicy:
         return int(np.argmax(q))
 
 
-#: The baselines every evaluation plays on the same episodes as the agent.
+#: The baselines every evaluation plays on the same episodes as the agent, where the cell
+#: has them (``thesis`` needs the thesis's layout, ``optimal-cycle`` a computable bound).
 BASELINES = ("greedy", "optimal-cycle", "thesis")
+
+
+def baselines_for(cell: CellConfig) -> tuple[str, ...]:
+    """The baselines that exist for ``cell``."""
+    from gantry.bound import BoundUnavailable
+    from gantry.policies import _optimal_cycle
+
+    names = ["greedy"]
+    try:
+        _optimal_cycle(dataclasses.replace(cell, failures=False))
+        names.append("optimal-cycle")
+    except BoundUnavailable:
+        pass
+    if cell.grippers == 2 and cell.layout.is_thesis_shaped:
+        names.append("thesis")
+    return tuple(names)
 
 
 def evaluate(
@@ -366,16 +409,22 @@ def evaluate(
     """The agent (default: the run's, loaded from ``out``) and the baselines on the same
     validation episodes and long runs (with a progress bar on a terminal if asked)."""
     agent = agent or LearnedPolicy(out)
+    cell = agent.cell
     policies: dict[str, EvalPolicy] = {"agent": agent}
-    policies.update({name: Baseline(name) for name in BASELINES})
+    policies.update({name: Baseline(name, cell) for name in baselines_for(cell)})
     # simulated hours: the validation episodes, the two long runs, the cycle, the scenarios
     total = len(policies) * (episodes / 3 + 2 * long_hours) + 3 + 3
     progress = Progress(
         total, unit="h", description=f"evaluating {out.name}", every=int(show_progress)
     )
-    results: dict[str, Any] = {"approach": agent.approach, "learner": agent.learner}
+    results: dict[str, Any] = {
+        "approach": agent.approach,
+        "learner": agent.learner,
+        "cell": cell.name,
+        "baselines": [name for name in policies if name != "agent"],
+    }
     seeds = episode_seeds("validation", episodes)
-    config = CellConfig()
+    config = cell
     validation: dict[str, list[EpisodeResult]] = {}
     for name, policy in policies.items():
         env = policy.make_env(config)
@@ -384,10 +433,11 @@ def evaluate(
             validation[name].append(play(policy, config, seed, env))
             progress.update(1 / 3)
     results["episodes"] = {name: summary(r) for name, r in validation.items()}
-    results["paired"] = compare(validation, against=("greedy", "optimal-cycle"))["agent"]
+    against = tuple(n for n in ("greedy", "optimal-cycle") if n in policies)
+    results["paired"] = compare(validation, against=against)["agent"]
     results["long_run"] = {}
     for label, failures, index in (("failures", True, 0), ("no failures", False, 1)):
-        long = CellConfig(episode_length=long_hours * 3600.0, failures=failures)
+        long = dataclasses.replace(cell, episode_length=long_hours * 3600.0, failures=failures)
         seed = episode_seed("long-run", index)
         row: dict[str, Any] = {"hours": long_hours, "seed": seed}
         for name, policy in policies.items():
@@ -401,8 +451,11 @@ def evaluate(
                 row["inf_set_of_tail"] = sorted(inf)
         results["long_run"][label] = row
     # The policy's cycle without failures, parts always waiting.
-    steady = CellConfig(
-        failures=False, interarrival_low=0.0, interarrival_high=4.0, episode_length=3 * 3600.0
+    steady = dataclasses.replace(
+        cell,
+        failures=False,
+        arrival=Distribution.uniform(0.0, 4.0),
+        episode_length=3 * 3600.0,
     )
     env = agent.make_env(steady)
     run = play(agent, steady, episode_seed("long-run", 2), env, keep_actions=True)
@@ -411,7 +464,11 @@ def evaluate(
     results["cycle"]["throughput"] = run.throughput
     progress.update(3)
     results["scenarios"] = {}
-    for name, stations in (("A fails", (0,)), ("B fails", (1,)), ("both fail", (0, 1))):
+    names = cell.layout.station_names
+    scenarios: list[tuple[str, tuple[int, ...]]] = [(f"{names[0]} fails", (0,))]
+    if len(names) > 1:
+        scenarios += [(f"{names[1]} fails", (1,)), ("both fail", (0, 1))]
+    for name, stations in scenarios:
         results["scenarios"][name] = _scenario(agent, stations)
         progress.update(1)
     progress.close()
@@ -428,7 +485,7 @@ def _cycle_lengths(env: gym.Env[Any, int], actions: list[int], trace: list[str])
     machine_cycle = _period(machine_tail) if trace else None
     cycle: dict[str, Any] = {"environment_actions": env_cycle, "machine_actions": machine_cycle}
     if env_cycle is not None:
-        names = action_names(2)
+        names = env.unwrapped.action_labels  # type: ignore[attr-defined]
         cycle["actions"] = [names[a] for a in tail[:env_cycle]]
     if machine_cycle is not None:
         assert isinstance(env, RewardMachineEnv)
@@ -462,7 +519,7 @@ def _period(sequence: Sequence[object]) -> int | None:
 
 def _scenario(agent: LearnedPolicy, stations: tuple[int, ...]) -> str:
     """Fail the given stations after a warm-up and report the policy's next actions."""
-    env = agent.make_env(CellConfig(failures=False))
+    env = agent.make_env(dataclasses.replace(agent.cell, failures=False))
     obs, info = env.reset(seed=episode_seed("long-run", 3))
     for _ in range(60):
         obs, _, _, _, info = env.step(agent.act(env, obs, info))
@@ -471,7 +528,7 @@ def _scenario(agent: LearnedPolicy, stations: tuple[int, ...]) -> str:
         cell.fail_station(i, repair_after=60.0)
     obs = _refresh(env)
     info = {"action_mask": env.unwrapped.action_masks()}  # type: ignore[attr-defined]
-    names = action_names(2)
+    names = env.unwrapped.action_labels  # type: ignore[attr-defined]
     taken, delivered_before = [], cell.delivered
     for _ in range(12):
         action = agent.act(env, obs, info)
@@ -526,7 +583,8 @@ def _learner(out: Path) -> str:
 
 def report_text(out: Path, results: dict[str, Any]) -> str:
     """What gantry-eval prints."""
-    lines = [f"{out}: {results['approach']} ({results['learner']})"]
+    cell = results.get("cell", "thesis")
+    lines = [f"{out}: {results['approach']} ({results['learner']}) on the {cell} cell"]
     n = results["episodes"]["agent"]["n"]
     lines.append(f"  {n} twenty-minute validation episodes, the same for every policy:")
     for name, e in results["episodes"].items():
@@ -541,7 +599,8 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
             f"{p['wins']}/{p['ties']}/{p['losses']})"
         )
     for label, row in results["long_run"].items():
-        parts = ", ".join(f"{name} {row[name]['throughput']:.2f}" for name in ("agent", *BASELINES))
+        shown = ("agent", *results.get("baselines", BASELINES))
+        parts = ", ".join(f"{name} {row[name]['throughput']:.2f}" for name in shown)
         lines.append(
             f"  {row['hours']:g} h run, {label}: {parts} parts/h "
             f"(agent errors {row['agent']['errors']})"

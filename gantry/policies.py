@@ -38,29 +38,31 @@ def _valid(cell: GantryCell, action: int) -> bool:
         judge(
             action,
             cell.location,
-            cell.queue > 0,
+            cell.head,
             cell.stations,
             cell.grippers,
             cell.config.wait_rule,
+            cell.layout,
+            cell.parts,
         )[0]
         == OK
     )
 
 
 def _move(position: int) -> int:
-    return position  # actions 0-3 move to IN, A, B, OUT
+    return position  # the first actions move to each position in turn
 
 
 def _load(cell: GantryCell, gripper: int) -> int:
-    return 4 + gripper
+    return cell.layout.n_moves + gripper
 
 
 def _unload(cell: GantryCell, gripper: int) -> int:
-    return 4 + cell.config.grippers + gripper
+    return cell.layout.n_moves + cell.config.grippers + gripper
 
 
 def _wait(cell: GantryCell) -> int:
-    return 4 + 2 * cell.config.grippers
+    return cell.layout.n_moves + 2 * cell.config.grippers
 
 
 class RandomPolicy:
@@ -84,55 +86,95 @@ class MaskedRandomPolicy:
         return self.rng.choice(allowed)
 
 
+def _free_station_for(cell: GantryCell, content: int) -> bool:
+    """Some station of the stage ``content`` needs next is empty."""
+    lay = cell.layout
+    stage = lay.next_stage[content]
+    return any(
+        status == S_EMPTY and lay.station_stage[i] == stage
+        for i, status in enumerate(cell.stations)
+    )
+
+
 def _load_at_in_is_safe(cell: GantryCell) -> bool:
     """Loading one more unprocessed part cannot dead-lock the cell: a gripper stays free
     for a processed part, or a station is free to take the new one."""
     free_after = cell.grippers.count(EMPTY) - 1
-    return free_after > 0 or S_EMPTY in cell.stations
+    return free_after > 0 or _free_station_for(cell, cell.head)
+
+
+def _pick_is_safe(cell: GantryCell, station: int) -> bool:
+    """Picking a station's part up cannot dead-lock the cell: a gripper stays free, or
+    the part is processed (the output always takes it), or a station of its next stage
+    is free."""
+    part = cell.parts[station]
+    free_after = cell.grippers.count(EMPTY) - 1
+    return free_after > 0 or cell.layout.finished[part] or _free_station_for(cell, part)
+
+
+def _for_station(cell: GantryCell, station: int) -> int | None:
+    """The first gripper holding a part for ``station``'s stage, if any."""
+    lay = cell.layout
+    stage = lay.station_stage[station]
+    for g, content in enumerate(cell.grippers):
+        if content != EMPTY and lay.next_stage[content] == stage:
+            return g
+    return None
 
 
 def _useful_here(cell: GantryCell) -> int | None:
     """The greedy rule's action at the current position, if any."""
+    lay = cell.layout
     loc, g = cell.location, cell.grippers
-    if loc == OUT:
+    if loc == lay.output:
         for i, content in enumerate(g):
-            if content == PROCESSED:
+            if lay.finished[content]:
                 return _unload(cell, i)
         return None
-    if loc == IN:
+    if loc == lay.input:
         if cell.queue > 0 and EMPTY in g and _load_at_in_is_safe(cell):
             return _load(cell, g.index(EMPTY))
         return None
-    status = cell.stations[loc - 1]
-    if status == S_COMPLETED and EMPTY in g:
+    station = lay.station_at[loc]
+    status = cell.stations[station]
+    if status == S_COMPLETED and EMPTY in g and _pick_is_safe(cell, station):
         return _load(cell, g.index(EMPTY))
-    if status == S_EMPTY and UNPROCESSED in g:
-        return _unload(cell, g.index(UNPROCESSED))
+    if status == S_EMPTY and (gripper := _for_station(cell, station)) is not None:
+        return _unload(cell, gripper)
     return None
 
 
 def _targets(cell: GantryCell) -> list[int]:
     """Positions with work for the greedy rule, most urgent first."""
+    lay = cell.layout
     g, stations = cell.grippers, cell.stations
     wanted: list[int] = []
-    if PROCESSED in g:
-        wanted.append(OUT)
+    if any(lay.finished[c] for c in g):
+        wanted.append(lay.output)
     if EMPTY in g:
-        wanted += [1 + i for i, s in enumerate(stations) if s == S_COMPLETED]
-    if UNPROCESSED in g:
-        wanted += [1 + i for i, s in enumerate(stations) if s == S_EMPTY]
+        wanted += [
+            lay.station_position[i]
+            for i, s in enumerate(stations)
+            if s == S_COMPLETED and _pick_is_safe(cell, i)
+        ]
+    wanted += [
+        lay.station_position[i]
+        for i, s in enumerate(stations)
+        if s == S_EMPTY and _for_station(cell, i) is not None
+    ]
     if cell.queue > 0 and EMPTY in g and _load_at_in_is_safe(cell):
-        wanted.append(IN)
+        wanted.append(lay.input)
     return wanted
 
 
 class GreedyPolicy:
-    """A dispatching rule, for any number of grippers.
+    """A dispatching rule, for any cell: any number of grippers, stations and stages.
 
-    1. Act here if it helps: deliver a processed part at OUT; pick a finished part from
-       a station into an empty gripper; put an unprocessed part onto an empty station;
-       take a part at IN when that cannot dead-lock the cell (a gripper stays empty, or
-       a station is empty).
+    1. Act here if it helps: deliver a processed part at the output; pick a finished
+       part from a station into an empty gripper; put a part onto an empty station of
+       the stage it needs next; take a part at the input. A load is made only when it
+       cannot dead-lock the cell: a gripper stays empty, or the part is processed, or a
+       station of its next stage is empty.
     2. Else ride to the nearest position with such work (ties: the order above).
     3. Else wait; where waiting would be an error (work is possible here, but the rule
        declines it), ride to a station in progress, or to IN.
@@ -148,12 +190,15 @@ class GreedyPolicy:
             return _move(min(targets, key=lambda t: (ride(cell.location, t), targets.index(t))))
         if _valid(cell, _wait(cell)):
             return _wait(cell)
+        lay = cell.layout
         busy = [
-            1 + i
+            lay.station_position[i]
             for i, s in enumerate(cell.stations)
-            if s == S_IN_PROGRESS and 1 + i != cell.location
+            if s == S_IN_PROGRESS and lay.station_position[i] != cell.location
         ]
-        return _move(busy[0] if busy else (IN if cell.location != IN else 1))
+        if busy:
+            return _move(busy[0])
+        return _move(lay.input if cell.location != lay.input else lay.station_position[0])
 
 
 class ThesisPolicy:
@@ -166,14 +211,15 @@ class ThesisPolicy:
     and gripper 2 empty it collects a second finished part with gripper 2 if a station
     has one, else fetches a new part first when a station is free for it; it delivers
     on the way (B lies between A and OUT). Failed stations are skipped; with nothing to
-    do it waits. It needs two grippers; for one it acts as ``greedy``.
+    do it waits. It needs two grippers and the thesis's layout; elsewhere it acts as
+    ``greedy``.
     """
 
     def __init__(self) -> None:
         self.greedy = GreedyPolicy()
 
     def __call__(self, cell: GantryCell) -> int:
-        if cell.config.grippers != 2:
+        if cell.config.grippers != 2 or not cell.layout.is_thesis_shaped:
             return self.greedy(cell)
         action = self._choose(cell)
         if _valid(cell, action):
@@ -230,29 +276,26 @@ class ThesisPolicy:
         return IN
 
 
-_STATUS_OF_BOUND = {-1: S_EMPTY, -2: S_COMPLETED}
-
-
 @functools.cache
 def _optimal_cycle(config: CellConfig) -> tuple[tuple[tuple[int, ...], int], ...]:
     """The bound's optimal cycle as (cell key, action) pairs; the key is what the cycle
     state looks like to the cell: location, grippers, station statuses."""
-    from gantry.bound import throughput_bound
+    from gantry.bound import COMPLETED, EMPTY_STATION, throughput_bound
 
     bound = throughput_bound(dataclasses.replace(config, failures=False))
-    names = action_names(config.grippers)
+    names = action_names(config.grippers, config.positions)
     steps = []
     for state, name in bound.cycle:
         n = config.grippers
         location, grippers, stations = state[0], state[1 : 1 + n], state[1 + n :]
-        statuses = tuple(_STATUS_OF_BOUND.get(s, S_IN_PROGRESS) for s in stations)
+        statuses = tuple(
+            S_EMPTY if s == EMPTY_STATION else S_COMPLETED if s <= COMPLETED else S_IN_PROGRESS
+            for s in stations
+        )
         # An "idle (error)" edge stands for any error; the cycle then waits instead.
-        action = names.index(name) if name in names else _WAIT_OF[n]
+        action = names.index(name) if name in names else len(names) - 1
         steps.append(((location, *grippers, *statuses), action))
     return tuple(steps)
-
-
-_WAIT_OF = {1: 6, 2: 8}
 
 
 class OptimalCyclePolicy:

@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import statistics
+import sys
 from collections.abc import Sequence
 
+from gantry.bound import MAX_BOUND_STATES
+from gantry.cellfile import load_cell
+from gantry.commands import CELL_HELP
 from gantry.config import CellConfig, ConfigError
 from gantry.evaluation import Baseline, EpisodeResult, paired, play
 from gantry.policies import POLICIES
@@ -51,7 +55,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--hours", type=float, help="episode length in hours (default 20 minutes)")
     parser.add_argument("--no-failures", action="store_true", help="stations never fail")
-    parser.add_argument("--grippers", type=int, choices=[1, 2], default=2)
+    parser.add_argument("--cell", help=CELL_HELP)
+    parser.add_argument(
+        "--grippers", type=int, choices=[1, 2], help="the thesis's cell with 1 or 2 grippers"
+    )
+    parser.add_argument(
+        "--bound-limit",
+        type=int,
+        default=MAX_BOUND_STATES,
+        help=f"with --bound: the most states its graph may have (default {MAX_BOUND_STATES:,})",
+    )
     parser.add_argument(
         "--bound", action="store_true", help="print the exact throughput bound without failures"
     )
@@ -62,17 +75,35 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--seed must be non-negative")
     if args.hours is not None and not (args.hours > 0 and args.hours < float("inf")):
         parser.error(f"--hours must be a positive number, not {args.hours}")
+    if args.cell is not None and args.grippers is not None:
+        parser.error("--grippers is for the thesis's cell; a cell file sets its own grippers")
+    if args.bound_limit < 1:
+        parser.error(f"--bound-limit must be at least 1, not {args.bound_limit}")
     policies: list[str] = args.policy or ["greedy"]
     try:
-        config = CellConfig(grippers=args.grippers, failures=not args.no_failures)
+        if args.cell is not None:
+            config = load_cell(args.cell)
+        else:
+            config = CellConfig(grippers=args.grippers or 2)
+        config = dataclasses.replace(config, failures=config.failures and not args.no_failures)
         if args.hours is not None:
             config = dataclasses.replace(config, episode_length=args.hours * 3600.0)
     except ConfigError as error:
-        parser.error(str(error))
-    if args.bound:
-        from gantry.bound import throughput_bound
+        parser.error(f"--cell: {error}" if args.cell is not None else str(error))
+    unavailable = [p for p in policies if p in ("optimal-cycle",)]
+    if args.bound or unavailable:
+        from gantry.bound import BoundUnavailable, throughput_bound
 
-        bound = throughput_bound(dataclasses.replace(config, failures=False))
+        try:
+            bound = throughput_bound(
+                dataclasses.replace(config, failures=False), max_states=args.bound_limit
+            )
+        except BoundUnavailable as error:
+            print(
+                f"error: no throughput bound for the cell {config.name!r}: {error}", file=sys.stderr
+            )
+            return 2
+    if args.bound:
         print(
             f"throughput bound without failures: {bound.parts_per_hour:.2f} parts/h "
             f"({bound.cycle_deliveries} parts per {bound.cycle_seconds:.3f} s cycle of "

@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from rewardmachines.dsl import load, parse, parse_formula, to_dsl
     from rewardmachines.errors import AssumeViolation, DSLError, RewardMachineError
     from rewardmachines.formulas import holds, simplified_label
-    from rewardmachines.library import BUILTIN, builtin, builtin_path, two_gripper_machine
+    from rewardmachines.library import BUILTIN, builtin, builtin_path
     from rewardmachines.machine import RewardMachine, Run, Step, Transition
     from rewardmachines.reference import load_reference, read_reference, write_reference
     from rewardmachines.words import format_valuation_word, parse_valuation_word
@@ -36,7 +36,6 @@ _WHERE = {
     "BUILTIN": "rewardmachines.library",
     "builtin": "rewardmachines.library",
     "builtin_path": "rewardmachines.library",
-    "two_gripper_machine": "rewardmachines.library",
     "RewardMachine": "rewardmachines.machine",
     "Run": "rewardmachines.machine",
     "Step": "rewardmachines.machine",
@@ -72,7 +71,6 @@ __all__ = [
     "read_reference",
     "simplified_label",
     "to_dsl",
-    "two_gripper_machine",
     "write_reference",
 ]
 

@@ -126,25 +126,33 @@ def _evaluate(expr: sympy.Basic, valuation: Valuation) -> bool:
 class ValuationSpace:
     """All valuations of ``propositions`` allowed by ``assume``, for exact checks.
 
-    With few propositions every guard becomes a truth table, packed eight valuations to
-    a byte (valuation ``code`` is bit ``code % 8`` of byte ``code // 8``; ``&``, ``|``
-    and ``~`` combine tables); with many, questions go to sympy's SAT solver. Either way
-    ``witness`` returns a valuation satisfying a formula, or ``None``. The bits past the
-    last valuation are never allowed (the assume table has them off).
+    With few propositions every guard becomes a truth table over all valuations, packed
+    eight to a byte (valuation ``code`` is bit ``code % 8`` of byte ``code // 8``; ``&``,
+    ``|`` and ``~`` combine tables). With many, but an ``assume`` whose conjuncts fall
+    into groups of few propositions each and allow few valuations in all (as "each
+    gripper holds exactly one thing" does), the tables run over the allowed valuations
+    only, enumerated group by group. Otherwise questions go to sympy's SAT solver.
+    Either way ``witness`` returns a valuation satisfying a formula, or ``None``. The
+    bits past the last valuation are never allowed (the assume table has them off).
     """
 
     def __init__(self, propositions: Sequence[str], assume: Guard) -> None:
         self.propositions = tuple(propositions)
         self.assume = assume
-        self.tabulated = len(self.propositions) <= MAX_TRUTH_TABLE_PROPOSITIONS
-        if self.tabulated:
-            n = len(self.propositions)
+        n = len(self.propositions)
+        self._models: _Models | None = None
+        if n <= MAX_TRUTH_TABLE_PROPOSITIONS:
             codes = np.arange(2**n, dtype=np.int64)
             self._size = 2**n
-            self._columns = {
-                p: self._pack(((codes >> i) & 1).astype(bool))
-                for i, p in enumerate(self.propositions)
-            }
+            bits = {p: ((codes >> i) & 1).astype(bool) for i, p in enumerate(self.propositions)}
+        else:
+            self._models = _Models.of(self.propositions, assume)
+            if self._models is not None:
+                self._size = self._models.size
+                bits = self._models.columns()
+        self.tabulated = n <= MAX_TRUTH_TABLE_PROPOSITIONS or self._models is not None
+        if self.tabulated:
+            self._columns = {p: self._pack(b) for p, b in bits.items()}
             self._bytes = len(self._pack(np.zeros(self._size, dtype=bool)))
             self._assume_table = self.table(assume) & self._pack(np.ones(self._size, dtype=bool))
 
@@ -181,6 +189,8 @@ class ValuationSpace:
         return result
 
     def _valuation(self, code: int) -> Valuation:
+        if self._models is not None:
+            return self._models.valuation(code)
         return frozenset(p for i, p in enumerate(self.propositions) if code >> i & 1)
 
     def witness(self, guard: Guard) -> Valuation | None:
@@ -221,6 +231,78 @@ class ValuationSpace:
             valuation = frozenset(p for p, b in zip(self.propositions, bits, strict=True) if b)
             if holds(self.assume, valuation):
                 yield valuation
+
+
+class _Models:
+    """The valuations ``assume`` allows, as a product over groups of propositions that
+    no conjunct of ``assume`` links (index ``i`` is decoded group by group)."""
+
+    def __init__(self, groups: list[tuple[tuple[str, ...], list[Valuation]]]) -> None:
+        self.groups = groups
+        self.size = 1
+        for _, models in groups:
+            self.size *= len(models)
+
+    @classmethod
+    def of(cls, propositions: Sequence[str], assume: Guard) -> _Models | None:
+        """The allowed valuations, or None where a group has more than
+        MAX_TRUTH_TABLE_PROPOSITIONS propositions or there are over 2^16 of them."""
+        conjuncts = list(assume.args) if isinstance(assume, boolalg.And) else [assume]
+        group_of = {p: p for p in propositions}
+
+        def find(p: str) -> str:
+            while group_of[p] != p:
+                group_of[p] = group_of[group_of[p]]
+                p = group_of[p]
+            return p
+
+        for conjunct in conjuncts:
+            names = sorted(propositions_of(conjunct))
+            if any(name not in group_of for name in names):
+                return None
+            for other in names[1:]:
+                group_of[find(other)] = find(names[0])
+        members: dict[str, list[str]] = {}
+        for p in propositions:
+            members.setdefault(find(p), []).append(p)
+        by_root: dict[str, list[sympy.Basic]] = {root: [] for root in members}
+        for conjunct in conjuncts:
+            names = sorted(propositions_of(conjunct))
+            if names:
+                by_root[find(names[0])].append(conjunct)
+            elif conjunct is sympy.false:
+                return cls([])
+        groups: list[tuple[tuple[str, ...], list[Valuation]]] = []
+        size = 1
+        for root, props in members.items():
+            if len(props) > MAX_TRUTH_TABLE_PROPOSITIONS:
+                return None
+            space = ValuationSpace(props, sympy.And(*by_root[root]))
+            models = list(space.all())
+            size *= len(models)
+            if size > 2**MAX_TRUTH_TABLE_PROPOSITIONS:
+                return None
+            groups.append((tuple(props), models))
+        return cls(groups)
+
+    def columns(self) -> dict[str, NDArray[np.bool_]]:
+        """Each proposition's value in every allowed valuation, in index order."""
+        result: dict[str, NDArray[np.bool_]] = {}
+        stride = self.size
+        for props, models in self.groups:
+            stride //= len(models)
+            repeats = self.size // (stride * len(models))
+            for p in props:
+                values = np.array([p in m for m in models], dtype=bool)
+                result[p] = np.tile(np.repeat(values, stride), repeats)
+        return result
+
+    def valuation(self, index: int) -> Valuation:
+        chosen: set[str] = set()
+        for _, models in reversed(self.groups):
+            index, k = divmod(index, len(models))
+            chosen |= models[k]
+        return frozenset(chosen)
 
 
 # ------------------------------------------------------------------ printing

@@ -36,7 +36,7 @@ LOAD1, LOAD2, UNLOAD1, UNLOAD2, WAIT = 4, 5, 6, 7, 8
 @pytest.mark.parametrize(
     ("field", "value"),
     [
-        ("grippers", 3),
+        ("grippers", 4),
         ("processing_time", 0),
         ("mtbf", -1.0),
         ("interarrival_low", 50.0),
@@ -170,7 +170,7 @@ def test_truncation_at_the_episode_length() -> None:
 def test_interarrival_and_repair_distributions() -> None:
     cell = GantryCell(CellConfig(), seed=11)
     arrivals = [cell._interarrival() for _ in range(20000)]
-    repairs = [cell._repair_time() for _ in range(20000)]
+    repairs = [cell._repair_time(0) for _ in range(20000)]
     assert statistics.fmean(arrivals) == pytest.approx(22.5, abs=0.3)
     assert min(arrivals) >= 5.0 and max(arrivals) < 40.0
     assert statistics.fmean(repairs) == pytest.approx(30.0, abs=0.8)

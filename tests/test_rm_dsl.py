@@ -16,7 +16,7 @@ from rewardmachines import (
     parse_formula,
     to_dsl,
 )
-from rewardmachines.library import builtin_path, two_gripper_machine
+from rewardmachines.library import builtin_path
 from tests.rm_strategies import machines
 
 MINIMAL = """propositions a, b
@@ -105,10 +105,6 @@ def test_builtin_round_trip(name: str) -> None:
     machine = builtin(name)
     assert parse(to_dsl(machine)) == machine
     assert load(builtin_path(name)) == machine
-
-
-def test_gantry_file_is_the_derived_machine() -> None:
-    assert builtin("gantry") == two_gripper_machine()
 
 
 @settings(max_examples=150)
