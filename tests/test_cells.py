@@ -17,7 +17,8 @@ from gantry.config import CellConfig
 from gantry.env import GantryEnv, observation_labels
 from gantry.evaluation import cell_of
 from gantry.labelling import GantryLabelling
-from gantry.machine import MAX_MACHINE_STATES, cell_machine, main as machine_main
+from gantry.machine import MAX_MACHINE_STATES, cell_machine
+from gantry.machine import main as machine_main
 from gantry.policies import make_policy
 from rewardmachines import builtin, check, load
 from tests.test_cell_golden import CASES, DATA, digest
@@ -202,14 +203,18 @@ GOOD = (
     "[gantry]\ngrippers=2\nload_times=[1,1]\nunload_times=[1,1]\n"
 )
 BAD_CELLS += [
-    (GOOD + "[[stations]]\nname='A'\nprocessing={constant=-1}\n", "stations[0].processing.constant"),
+    (
+        GOOD + "[[stations]]\nname='A'\nprocessing={constant=-1}\n",
+        "stations[0].processing.constant",
+    ),
     (GOOD + "[[stations]]\nname='A'\nprocessing={normal=1}\n", "allowed: constant, uniform"),
     (
         GOOD + "[[stations]]\nname='A'\nprocessing={constant=1}\n",
         "stations: positions ['B'] have no station",
     ),
     (
-        GOOD.replace("grippers=2", "grippers=4") + "[[stations]]\nname='A'\nprocessing={constant=1}\n",
+        GOOD.replace("grippers=2", "grippers=4")
+        + "[[stations]]\nname='A'\nprocessing={constant=1}\n",
         "gantry.load_times: needs one time per gripper (4)",
     ),
     (
@@ -251,5 +256,5 @@ def test_bad_cell_files_name_the_key(text: str, message: str) -> None:
 
 
 def test_a_missing_cell_file_names_the_shipped_ones() -> None:
-    with pytest.raises(CellFileError, match="no such cell file.*flow-shop"):
+    with pytest.raises(CellFileError, match=r"no such cell file.*flow-shop"):
         load_cell("no/such.toml")
