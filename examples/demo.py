@@ -1,7 +1,8 @@
 """The main job in small, on built-in defaults: the automata core; the thesis's reward
 machines checked, decided and drawn; the adjusted approach trained from scratch on the
-gantry cell for a few minutes (``DEMO_MINUTES``, default 3, preset ``fast``) and
-compared, paired on the same episodes, with the greedy rule and the optimal cycle.
+gantry cell (or ``DEMO_CELL``: a shipped cell's name or a cell file) for a few minutes
+(``DEMO_MINUTES``, default 3, preset ``fast``) and compared, paired on the same
+episodes, with the greedy rule and the optimal cycle.
 Outputs go to ``out/``.
 
 Run with ``make demo``.
@@ -114,25 +115,50 @@ def demo_minutes() -> str:
     return text
 
 
+def demo_cell() -> str | None:
+    """``DEMO_CELL`` (default: the thesis's cell): a shipped cell's name or a cell file."""
+    text = os.environ.get("DEMO_CELL", "")
+    if not text:
+        return None
+    from gantry.cellfile import load_cell
+    from gantry.config import ConfigError
+
+    try:
+        load_cell(text)
+    except ConfigError as error:
+        raise SystemExit(f"error: DEMO_CELL: {error}") from None
+    return text
+
+
 def gantry_training(out: Path) -> None:
     from gantry.experiments import eval_main, train_main
 
     minutes = demo_minutes()
-    run = out / "demo-adjusted"
+    cell = demo_cell()
+    run = out / ("demo-adjusted" if cell is None else f"demo-adjusted-{Path(cell).stem}")
     if run.exists():
         print(f"replacing {run} from the last demo (each demo trains from scratch)")
         shutil.rmtree(run)
-    print(f"== training the adjusted approach from scratch, preset fast, {minutes} minute(s) ==")
+    where = "the thesis's cell" if cell is None else f"the cell {cell}"
+    print(
+        f"== training the adjusted approach from scratch on {where}, preset fast, "
+        f"{minutes} minute(s) =="
+    )
     argv = ["--approach", "adjusted", "--preset", "fast", "--minutes", minutes, "--seed", "0"]
+    if cell is not None:
+        argv += ["--cell", cell]
     code = train_main([*argv, "--out", str(run)])
     if code:
         raise SystemExit(code)
-    print("== the application model beside greedy, the optimal cycle and the thesis's cycle ==")
+    print("== the application model beside the baselines (greedy, and where the cell has")
+    print("   them the optimal cycle and the thesis's cycle) ==")
     print("   (the same 100 validation episodes and long runs for every policy)")
     eval_main([str(run)])
 
 
 def main() -> None:
+    demo_minutes()  # bad settings end the demo before any work
+    demo_cell()
     out = Path("out")
     out.mkdir(exist_ok=True)
     automata_tour()

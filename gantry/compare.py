@@ -20,7 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gantry.cell import action_names
-from gantry.config import CellConfig
+from gantry.cellfile import run_cell
+from gantry.config import ConfigError
 from gantry.env import observation_labels
 
 
@@ -220,7 +221,7 @@ def memory_tables(run_dir: Path) -> str | None:
     stats = json.loads(path.read_text())
     settings = json.loads((run_dir / "settings.json").read_text())
     machine = settings["approach"] != "basic"  # inputs carry a machine state
-    labels = observation_labels(CellConfig(), include_grippers=not machine)
+    labels = observation_labels(run_cell(settings), include_grippers=not machine)
     counts = ["this input", "all machine states"] if machine else ["count"]
     lines = [f"# Replay memory of {run_dir.name}", ""]
     for moment, title in (("first_fill", "first full memory"), ("end", "end of training")):
@@ -269,7 +270,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     for path in plot(runs, out):
         print(f"wrote {path}")
     for d, label in zip(args.dirs, runs, strict=True):
-        tables = memory_tables(Path(d))
+        try:
+            tables = memory_tables(Path(d))
+        except ConfigError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 2
         if tables is not None:
             path = out / f"memory_{_slug(label)}.md"
             path.write_text(tables, encoding="utf-8")

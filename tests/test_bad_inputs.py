@@ -63,7 +63,27 @@ TRAIN: list[tuple[str, Case, str]] = [
         lambda r, t: ["--episodes", "1", "--out", str(r)],
         "holds a run already",
     ),
+    ("--cell unknown", lambda r, t: ["--cell", "nosuch"], "no such cell file, and not a shipped"),
+    (
+        "--cell bad file",
+        lambda r, t: ["--cell", str(_bad_cell(t))],
+        "stations[0].processing.normal: unknown distribution",
+    ),
+    (
+        "--resume with --cell",
+        lambda r, t: ["--resume", "--cell", "flow-shop", "--out", str(r)],
+        "cannot change it",
+    ),
 ]
+
+
+def _bad_cell(tmp: Path) -> Path:
+    path = tmp / "bad.toml"
+    path.write_text(
+        "[rail]\npositions=['IN','A','OUT']\nride_times=[1,2]\n[gantry]\ngrippers=1\n"
+        "load_times=[1]\nunload_times=[1]\n[[stations]]\nname='A'\nprocessing={normal=3}\n"
+    )
+    return path
 
 
 @pytest.mark.parametrize(("name", "argv", "message"), TRAIN, ids=[c[0] for c in TRAIN])
@@ -206,6 +226,9 @@ def test_gantry_compare_out_is_a_file(
         (["--hours", "0"], "--hours"),
         (["--seed", "-1"], "--seed"),
         (["--policy", "bogus"], "bogus"),
+        (["--cell", "nosuch"], "no such cell file"),
+        (["--cell", "flow-shop", "--grippers", "1"], "--grippers is for the thesis's cell"),
+        (["--bound-limit", "0"], "--bound-limit must be at least 1"),
     ],
 )
 def test_gantry_sim(argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:

@@ -35,6 +35,30 @@ def test_train_eval_compare(
     assert "## end of training (episode 2)" in tables and "| location | part_available |" in tables
 
 
+@pytest.mark.parametrize(
+    ("cell", "approach", "baselines"),
+    [("flow-line", "adjusted", {"greedy", "optimal-cycle"}), ("large", "basic", {"greedy"})],
+)
+def test_train_eval_compare_on_another_cell(
+    tmp_path: Path, cell: str, approach: str, baselines: set[str]
+) -> None:
+    """The run keeps its cell: evaluation, comparison and resume use it, not the default."""
+    out = tmp_path / cell
+    argv = ["--cell", cell, "--approach", approach, "--episodes", "1", "--out", str(out)]
+    assert train_main(argv) == 0
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["cell"]["source"] == cell and "[[stations]]" in settings["cell"]["toml"]
+    assert train_main(["--resume", "--episodes", "2", "--out", str(out)]) == 0
+    assert len((out / "metrics.jsonl").read_text().splitlines()) == 2
+    assert eval_main([str(out), "--episodes", "2", "--hours", "0.1"]) == 0
+    results = json.loads((out / "evaluation.json").read_text())
+    assert results["cell"] == cell and set(results["baselines"]) == baselines
+    assert set(results["episodes"]) == {"agent", *baselines}
+    assert compare_main([str(out), "--out", str(tmp_path / "plots")]) == 0
+    tables = (tmp_path / "plots" / f"memory_{cell.replace('-', '_')}.md").read_text()
+    assert "## end of training (episode 2)" in tables
+
+
 def test_resume_and_refusing_to_overwrite(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
