@@ -210,6 +210,8 @@ def accepting_cycle(
     found: list[int] | None
     if isinstance(condition, Streett):
         found = _streett_cycle(g, live, condition)
+    elif isinstance(condition, EmersonLei) and condition.muller_complement is not None:
+        found = _co_muller_cycle(g, live, condition.muller_complement)
     elif isinstance(condition, EmersonLei):
         found = _emerson_lei_cycle(g, live, _term(condition.expression))
     elif isinstance(condition, Muller):
@@ -280,6 +282,56 @@ def _muller_cycle(g: IntGraph, live: bytearray, condition: Muller) -> list[int] 
                     first.setdefault(labels[v], v)
                 return g.cycle_through(component, list(first.values()))
     return None
+
+
+def _co_muller_cycle(
+    g: IntGraph, live: bytearray, table: frozenset[StateSet]
+) -> list[int] | None:
+    """A cycle whose labels are none of ``table``'s sets. An SCC whose label set is not
+    in the table is such a cycle (through all of it). Any smaller cycle inside an SCC
+    misses some node, so it lies in an SCC of the SCC without that node: those are
+    searched in turn, each SCC once, and only SCCs in the table are split, so the work is
+    at most the table's size times an SCC's size times one decomposition."""
+    labels = g.labels
+    work = g.sccs(live)
+    split: set[tuple[int, ...]] = set()
+    while work:
+        component = work.pop()
+        present = frozenset(labels[v] for v in component)
+        if present not in table:
+            return _cycle_outside(g, component, table)
+        key = tuple(component)
+        if key in split:
+            continue
+        split.add(key)
+        for v in component:
+            allowed = bytearray(len(labels))
+            for w in component:
+                if w != v:
+                    allowed[w] = 1
+            work.extend(g.sccs(allowed))
+    return None
+
+
+def _cycle_outside(
+    g: IntGraph, component: list[int], table: frozenset[StateSet]
+) -> list[int]:
+    """A cycle in ``component`` (whose labels are not a table set) whose labels are not
+    a table set: a short cycle, grown by a detour to a missing label while its labels
+    are in the table (its label sets grow, so at most one detour per table set)."""
+    labels = g.labels
+    members = bytearray(len(labels))
+    for v in component:
+        members[v] = 1
+    cycle = g.path_inside(members, component[0], component[0])[:-1]
+    seen = {labels[v] for v in cycle}
+    while frozenset(seen) in table:
+        missing = next(v for v in component if labels[v] not in seen)
+        there = g.path_inside(members, cycle[0], missing)
+        back = g.path_inside(members, missing, cycle[0])
+        cycle = cycle + there + back[1:-1]
+        seen |= {labels[v] for v in there} | {labels[v] for v in back}
+    return cycle
 
 
 def _streett_cycle(g: IntGraph, live: bytearray, condition: Streett) -> list[int] | None:

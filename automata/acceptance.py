@@ -10,7 +10,7 @@ from __future__ import annotations
 import itertools
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 from automata._base import collection, is_collection
@@ -315,7 +315,7 @@ class Muller(Condition):
     def dual(self, universe: Iterable[State] = ()) -> Condition:
         # An explicit complement table needs the automaton's realisable inf-sets, which
         # a bare condition does not know; automata build it (see complement()).
-        return EmersonLei(self.formula(universe).negate())
+        return EmersonLei(self.formula(universe).negate(), muller_complement=self.table)
 
     def states(self) -> StateSet:
         return frozenset().union(*self.table) if self.table else frozenset()
@@ -517,9 +517,16 @@ def _flip(kind: ParityKind) -> ParityKind:
 
 @dataclass(frozen=True)
 class EmersonLei(Condition):
-    """A condition given directly by an Emerson-Lei formula."""
+    """A condition given directly by an Emerson-Lei formula.
+
+    ``muller_complement``, set by :meth:`Muller.dual`, records that the formula says
+    "the inf-set is none of these sets": the emptiness check then searches SCCs for a
+    set outside the table (polynomial in the table) instead of branching on the
+    formula's many Fin atoms. It does not take part in equality.
+    """
 
     expression: Formula
+    muller_complement: frozenset[StateSet] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.expression, Formula):
@@ -543,7 +550,11 @@ class EmersonLei(Condition):
         return EmersonLei(And((self.expression, Fin({sink}))))
 
     def _rename(self, f: _SetMapT) -> Condition:
-        return EmersonLei(_rename_formula(self.expression, f))
+        table = self.muller_complement
+        return EmersonLei(
+            _rename_formula(self.expression, f),
+            None if table is None else frozenset(f(s) for s in table),
+        )
 
 
 def _rename_formula(formula: Formula, f: _SetMapT) -> Formula:

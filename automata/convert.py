@@ -11,6 +11,8 @@ Every conversion preserves the language; the tests check this on random automata
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Hashable
 
 from automata.acceptance import (
@@ -103,7 +105,13 @@ def to_muller(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutom
     return automaton.with_condition(Muller(table))
 
 
-def to_rabin(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutomaton:
+#: The latest appearance record is refused beyond this many states (``max_states``).
+MAX_RECORD_STATES = 200_000
+
+
+def to_rabin(
+    automaton: DeterministicOmegaAutomaton, max_states: int = MAX_RECORD_STATES
+) -> DeterministicOmegaAutomaton:
     condition = automaton.condition
     if isinstance(condition, Rabin):
         return automaton
@@ -111,12 +119,14 @@ def to_rabin(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutoma
         return automaton.with_condition(buchi_to_rabin(condition))
     if isinstance(condition, CoBuchi):
         return automaton.with_condition(Rabin([(condition.rejecting, automaton.states)]))
-    parity = to_parity(automaton)
+    parity = to_parity(automaton, max_states)
     assert isinstance(parity.condition, Parity)
     return parity.with_condition(parity_to_rabin(parity.condition))
 
 
-def to_streett(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutomaton:
+def to_streett(
+    automaton: DeterministicOmegaAutomaton, max_states: int = MAX_RECORD_STATES
+) -> DeterministicOmegaAutomaton:
     condition = automaton.condition
     if isinstance(condition, Streett):
         return automaton
@@ -124,13 +134,16 @@ def to_streett(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAuto
         return automaton.with_condition(buchi_to_streett(condition, automaton.states))
     if isinstance(condition, CoBuchi):
         return automaton.with_condition(Streett([(condition.rejecting, frozenset())]))
-    parity = to_parity(automaton)
+    parity = to_parity(automaton, max_states)
     assert isinstance(parity.condition, Parity)
     return parity.with_condition(parity_to_streett(parity.condition))
 
 
-def to_parity(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutomaton:
-    """Direct where a direct construction exists, else Muller -> parity by LAR."""
+def to_parity(
+    automaton: DeterministicOmegaAutomaton, max_states: int = MAX_RECORD_STATES
+) -> DeterministicOmegaAutomaton:
+    """Direct where a direct construction exists, else Muller -> parity by LAR (refused
+    with its size beyond ``max_states`` states)."""
     condition = automaton.condition
     if isinstance(condition, Parity):
         return automaton
@@ -145,26 +158,32 @@ def to_parity(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutom
     if isinstance(condition, Streett) and condition.is_chain():
         return automaton.with_condition(streett_chain_to_parity(condition, automaton.states))
     if isinstance(condition, Muller):
-        return muller_to_parity(automaton)
-    return _lar(automaton, condition)
+        return muller_to_parity(automaton, max_states)
+    return _lar(automaton, condition, max_states)
 
 
-def muller_to_parity(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutomaton:
+def muller_to_parity(
+    automaton: DeterministicOmegaAutomaton, max_states: int = MAX_RECORD_STATES
+) -> DeterministicOmegaAutomaton:
     """The latest appearance record construction (max-even parity).
 
     A state is ``(record, hit)``: the automaton's states ordered by latest visit, and
     the position the current state held before it moved to the front. The states in
     front of and at that position are the *hit set*; eventually the largest hit set
     seen infinitely often is exactly the inf-set, and its priority ``2 * hit`` (plus
-    one if rejected) decides the run.
+    one if rejected) decides the run. For n reachable states it can have up to n!·n
+    states: beyond ``max_states`` the construction stops with a ConversionError that
+    names the limit and that size, before memory runs out.
     """
     if not isinstance(automaton.condition, Muller):
         raise ConversionError("muller_to_parity needs a Muller automaton")
-    return _lar(automaton, automaton.condition)
+    return _lar(automaton, automaton.condition, max_states)
 
 
 def _lar(
-    automaton: DeterministicOmegaAutomaton, condition: Condition
+    automaton: DeterministicOmegaAutomaton,
+    condition: Condition,
+    max_states: int = MAX_RECORD_STATES,
 ) -> DeterministicOmegaAutomaton:
     # The record holds only the reachable states, in a fixed order to begin with.
     from automata._base import sort_key
@@ -186,6 +205,13 @@ def _lar(
             succ = ((target, *record[:position], *record[position + 1 :]), position)
             row[a] = succ
             if succ not in states:
+                if len(states) >= max_states:
+                    n = len(record)
+                    raise ConversionError(
+                        f"the latest appearance record of {n} reachable states grows past "
+                        f"{max_states:,} states (it can reach {n}!·{n} = "
+                        f"{math.factorial(n) * n:,}); pass max_states to raise the limit"
+                    )
                 states.add(succ)
                 stack.append(succ)
         transitions[node] = row

@@ -349,20 +349,26 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
 
         return to_muller(self)
 
-    def to_parity(self) -> DeterministicOmegaAutomaton:
-        from automata.convert import to_parity
+    def to_parity(self, max_states: int | None = None) -> DeterministicOmegaAutomaton:
+        """See :func:`automata.convert.to_parity` (``max_states``: the limit on a
+        latest appearance record, default ``MAX_RECORD_STATES``)."""
+        from automata.convert import MAX_RECORD_STATES, to_parity
 
-        return to_parity(self)
+        return to_parity(self, MAX_RECORD_STATES if max_states is None else max_states)
 
-    def to_rabin(self) -> DeterministicOmegaAutomaton:
-        from automata.convert import to_rabin
+    def to_rabin(self, max_states: int | None = None) -> DeterministicOmegaAutomaton:
+        """See :func:`automata.convert.to_rabin` (``max_states``: the limit on a
+        latest appearance record, default ``MAX_RECORD_STATES``)."""
+        from automata.convert import MAX_RECORD_STATES, to_rabin
 
-        return to_rabin(self)
+        return to_rabin(self, MAX_RECORD_STATES if max_states is None else max_states)
 
-    def to_streett(self) -> DeterministicOmegaAutomaton:
-        from automata.convert import to_streett
+    def to_streett(self, max_states: int | None = None) -> DeterministicOmegaAutomaton:
+        """See :func:`automata.convert.to_streett` (``max_states``: the limit on a
+        latest appearance record, default ``MAX_RECORD_STATES``)."""
+        from automata.convert import MAX_RECORD_STATES, to_streett
 
-        return to_streett(self)
+        return to_streett(self, MAX_RECORD_STATES if max_states is None else max_states)
 
 
 class NondeterministicOmegaAutomaton(_OmegaAutomaton):

@@ -19,6 +19,7 @@ from typing import Any
 
 from gantry.bound import BoundUnavailable, throughput_bound
 from gantry.cell import GantryCell
+from gantry.cellfile import load_cell, shipped_cells
 from gantry.config import CellConfig, Distribution, Failure, Stage, Station
 from gantry.experiments import make_env
 from gantry.machine import cell_machine
@@ -28,14 +29,17 @@ STEPS = 20_000
 FAILURE = Failure(Distribution.exponential(570.0), Distribution.erlang(2, 30.0))
 
 
-def cell(stations_per_stage: list[int]) -> CellConfig:
+def cell(stations_per_stage: list[int], grippers: int = 2) -> CellConfig:
     names = [chr(ord("A") + i) for i in range(sum(stations_per_stage))]
     stages, k = [], 0
     for s, count in enumerate(stations_per_stage):
         stages.append(Stage(f"s{s + 1}", tuple(names[k : k + count])))
         k += count
     return CellConfig(
-        name=f"{len(stages)}x{'+'.join(map(str, stations_per_stage))}",
+        name=f"{'+'.join(map(str, stations_per_stage))}, {grippers} gr.",
+        grippers=grippers,
+        load_times=(5.8, 6.5, 6.5)[:grippers],
+        unload_times=(4.8, 5.0, 5.0)[:grippers],
         positions=("IN", *names, "OUT"),
         segment_times=(1.95, *([2.775] * (len(names) - 1)), 1.525),
         stations=tuple(Station(n, Distribution.constant(20.0), FAILURE) for n in names),
@@ -56,6 +60,7 @@ def measure(config: CellConfig, bound_limit: int) -> dict[str, Any]:
         "cell": config.name,
         "stations": len(config.layout.stations),
         "stages": len(config.layout.stages),
+        "grippers": config.grippers,
     }
     t = time.perf_counter()
     machine = cell_machine(config)
@@ -82,10 +87,10 @@ def measure(config: CellConfig, bound_limit: int) -> dict[str, Any]:
     t = time.perf_counter()
     try:
         bound = throughput_bound(config, max_states=bound_limit)
-        row["bound states"] = f"{bound.states:,}"
+        row["bound states"] = bound.states
         row["bound parts/h"] = f"{bound.parts_per_hour:.2f}"
-    except BoundUnavailable:
-        row["bound states"] = f"> {bound_limit:,}"
+    except BoundUnavailable as error:
+        row["bound states"] = f"> {bound_limit:,}" if "more than" in str(error) else "random"
         row["bound parts/h"] = "-"
     row["bound s"] = time.perf_counter() - t
     return row
@@ -102,16 +107,18 @@ def main() -> None:
     parser.add_argument("--out", help="write the plot here (PNG)")
     parser.add_argument("--bound-limit", type=int, default=500_000)
     args = parser.parse_args()
-    families = {
-        "parallel": [[k] for k in range(1, 7)],
-        "stages": [[2] * s for s in range(1, 5)],
+    families: dict[str, list[CellConfig]] = {
+        "parallel": [cell([k]) for k in range(1, 7)],
+        "stages": [cell([2] * s) for s in range(1, 5)],
+        "grippers": [cell([2, 2], g) for g in (1, 2, 3)],
+        "shipped": [load_cell(name) for name in shipped_cells()],
     }
     rows: dict[str, list[dict[str, Any]]] = {}
     keys = None
-    for family, shapes in families.items():
+    for family, configs in families.items():
         rows[family] = []
-        for shape in shapes:
-            row = measure(cell(shape), args.bound_limit)
+        for config in configs:
+            row = measure(config, args.bound_limit)
             rows[family].append(row)
             if keys is None:
                 keys = list(row)

@@ -38,7 +38,7 @@ def summary(run: Path) -> dict[str, object]:
     if all(timed):
         wall_minutes = sum(float(lines[-1]) for lines in timed) / 60
     return {
-        "run": run.name,
+        "run": run.name + (f" ({settings['cell']['source']})" if "cell" in settings else ""),
         "approach": settings["approach"]
         + (f" ({settings['preset']})" if settings.get("preset", "thesis") != "thesis" else "")
         + (", tabular" if settings.get("learner") == "tabular" else "")
@@ -61,7 +61,7 @@ def summary(run: Path) -> dict[str, object]:
         "validation": evaluation["episodes"]["agent"]["throughput_mean"],
         "validation_sd": evaluation["episodes"]["agent"]["throughput_sd"],
         "vs_greedy": evaluation["paired"]["greedy"],
-        "vs_optimal": evaluation["paired"]["optimal-cycle"],
+        "vs_optimal": evaluation["paired"].get("optimal-cycle"),  # cells without a bound
         "long_run": evaluation["long_run"]["failures"]["agent"]["throughput"],
         "long_run_no_failures": evaluation["long_run"]["no failures"]["agent"]["throughput"],
         "meets_muller": evaluation["long_run"]["failures"].get("meets_muller"),
@@ -74,6 +74,8 @@ def summary(run: Path) -> dict[str, object]:
 
 
 def _paired(p: object) -> str:
+    if p is None:
+        return "—"
     assert isinstance(p, dict)
     return f"{p['mean_difference']:+.2f} ({p['standard_error']:.2f})"
 

@@ -192,6 +192,7 @@ class GantryCell:
         "_queue_types",
         "_repair_at",
         "_rng",
+        "_single_start",
         "_ttf_left",
         "config",
         "delivered",
@@ -209,6 +210,8 @@ class GantryCell:
     def __init__(self, config: CellConfig | None = None, seed: int | None = None) -> None:
         self.config = config or CellConfig()
         self.layout = self.config.layout
+        starts = self.layout.start_content
+        self._single_start = starts[0] if len(starts) == 1 else 0
         self._rng = random.Random(seed)
         self.reset(seed)
 
@@ -241,8 +244,9 @@ class GantryCell:
         """The content a load at the input gives now (0: no part waiting)."""
         if not self.queue:
             return EMPTY
-        starts = self.layout.start_content
-        return starts[self._queue_types[0]] if len(starts) > 1 else starts[0]
+        if self._single_start:
+            return self._single_start
+        return self.layout.start_content[self._queue_types[0]]
 
     def state(self) -> CellState:
         lay = self.layout

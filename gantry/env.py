@@ -73,13 +73,9 @@ class GantryEnv(gym.Env[Observation, int]):
         self.action_space = gym.spaces.Discrete(self.config.n_actions)  # type: ignore[assignment]
         self.action_labels = action_names(self.config.grippers, self.config.positions)
         lay = self.config.layout
-        self._radix = (
-            len(lay.positions),
-            len(lay.contents),
-            len(lay.contents),
-            4,
-            len(lay.contents),
-        )
+        self._radix = (len(lay.contents), len(lay.contents))
+        # Which part a station holds matters to the key only where it may hold several.
+        self._parts_matter = any(len(c) > 1 for c in lay.station_contents)
         # Per observable state (a small finite set): observation, mask, names.
         self._entries: dict[int, _Entry] = {}
 
@@ -124,12 +120,15 @@ class GantryEnv(gym.Env[Observation, int]):
     # ------------------------------------------------------------------ masks, replays
     def _key(self) -> int:
         c = self.cell
-        _, heads, contents, statuses, parts = self._radix
+        heads, contents = self._radix
         key = c.location * heads + c.head
         for g in c.grippers:
             key = key * contents + g
-        for status, part in zip(c.stations, c.parts, strict=True):
-            key = (key * statuses + status) * parts + part
+        for status in c.stations:
+            key = key * 4 + status
+        if self._parts_matter:
+            for part in c.parts:
+                key = key * contents + part
         return key
 
     def _entry(self) -> _Entry:

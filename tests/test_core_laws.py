@@ -266,3 +266,74 @@ def test_sixteen_streett_like_pairs_are_decided_without_expanding_the_formula() 
     assert (witness is None) == streett.is_empty()
     if witness is not None:
         assert generic.accepts(witness) and streett.accepts(witness)
+
+
+@settings(max_examples=300)
+@given(deterministic_automata(kind="muller", complete=True))
+def test_the_muller_complement_search_agrees_with_the_formula(
+    automaton: DeterministicOmegaAutomaton,
+) -> None:
+    """The dual of a Muller table, searched as "some SCC set outside the table", has the
+    verdict of the same formula searched generically, and its witnesses are accepted by
+    the dual and rejected by the automaton."""
+    from automata import EmersonLei
+
+    dual = automaton.condition.dual(automaton.states)
+    assert isinstance(dual, EmersonLei) and dual.muller_complement is not None
+    searched = automaton.with_condition(dual)
+    generic = automaton.with_condition(EmersonLei(dual.expression))
+    assert generic.condition.muller_complement is None  # type: ignore[attr-defined]
+    witness = searched.find_accepted()
+    assert (witness is None) == (generic.find_accepted() is None)
+    if witness is not None:
+        assert searched.accepts(witness) and not automaton.accepts(witness)
+    assert_emptiness_is_right(searched, LASSOS)
+
+
+def test_the_complement_of_a_thousand_state_muller_automaton_is_decided() -> None:
+    import random
+
+    from automata import Muller
+
+    rng = random.Random(3)
+    n = 1000
+    states = list(range(n))
+    transitions = {q: {a: rng.randrange(n) for a in ALPHABET} for q in states}
+    automaton = DeterministicOmegaAutomaton(
+        states=states,
+        alphabet=ALPHABET,
+        transitions=transitions,
+        initial=0,
+        condition=Muller(frozenset(rng.sample(states, 3)) for _ in range(10)),
+    )
+    complement = automaton.complement()
+    witness = complement.find_accepted()
+    assert witness is not None and complement.accepts(witness)
+    assert not automaton.accepts(witness)
+    # the table holds the largest SCC itself: its sub-cycles must be searched
+    largest = max(nx.strongly_connected_components(automaton.graph), key=len)
+    table = automaton.with_condition(Muller([largest]))
+    witness = table.complement().find_accepted()
+    assert witness is not None and not table.accepts(witness)
+    assert table.complement().accepts(witness)
+
+
+def test_a_latest_appearance_record_beyond_its_limit_is_refused_with_its_size() -> None:
+    import pytest
+
+    from automata import ConversionError, Muller
+
+    n = 5
+    states = list(range(n))
+    complete = DeterministicOmegaAutomaton(
+        states=states,
+        alphabet=[str(q) for q in states],
+        transitions={q: {str(r): r for r in states} for q in states},
+        initial=0,
+        condition=Muller([{0, 1}]),
+    )
+    with pytest.raises(ConversionError, match=r"past 100 states .* 5!·5 = 600\); pass max_states"):
+        complete.to_parity(max_states=100)
+    with pytest.raises(ConversionError, match="past 100 states"):
+        complete.to_rabin(max_states=100)
+    assert len(complete.to_parity().states) == 600
