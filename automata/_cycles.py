@@ -284,9 +284,7 @@ def _muller_cycle(g: IntGraph, live: bytearray, condition: Muller) -> list[int] 
     return None
 
 
-def _co_muller_cycle(
-    g: IntGraph, live: bytearray, table: frozenset[StateSet]
-) -> list[int] | None:
+def _co_muller_cycle(g: IntGraph, live: bytearray, table: frozenset[StateSet]) -> list[int] | None:
     """A cycle whose labels are none of ``table``'s sets. An SCC whose label set is not
     in the table is such a cycle (through all of it). Any smaller cycle inside an SCC
     misses some node, so it lies in an SCC of the SCC without that node: those are
@@ -313,9 +311,7 @@ def _co_muller_cycle(
     return None
 
 
-def _cycle_outside(
-    g: IntGraph, component: list[int], table: frozenset[StateSet]
-) -> list[int]:
+def _cycle_outside(g: IntGraph, component: list[int], table: frozenset[StateSet]) -> list[int]:
     """A cycle in ``component`` (whose labels are not a table set) whose labels are not
     a table set: a short cycle, grown by a detour to a missing label while its labels
     are in the table (its label sets grow, so at most one detour per table set)."""

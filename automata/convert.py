@@ -12,7 +12,6 @@ Every conversion preserves the language; the tests check this on random automata
 from __future__ import annotations
 
 import math
-
 from collections.abc import Hashable
 
 from automata.acceptance import (
