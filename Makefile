@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.omega-rm-installed
 
-.PHONY: install demo test lint typecheck bench mutation clean
+.PHONY: install demo test lint typecheck bench mutation results clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -44,6 +44,15 @@ mutation: $(STAMP)
 	$(PY) -m pip install -q 'mutmut>=3.8,<4'
 	HYPOTHESIS_PROFILE=ci $(VENV)/bin/mutmut run --max-children 2 > mutation.log 2>&1 || true
 	$(PY) benchmarks/mutation_report.py --survivors
+
+# Every run behind docs/results.md, one sweep folder each under runs/ (many hours on 2
+# cores; rerun to resume), then each sweep's report.
+SWEEPS := thesis learn-fast earlier-budgets cells fast-ten-seeds thirty-minutes-ten-seeds
+results: $(STAMP)
+	for s in $(SWEEPS); do \
+	    $(VENV)/bin/gantry-sweep benchmarks/sweeps/$$s.toml --out runs/$$s; \
+	    $(VENV)/bin/gantry-sweep --report runs/$$s > /dev/null; \
+	done
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis out mutants mutation.log

@@ -45,6 +45,14 @@ def train_parser() -> argparse.ArgumentParser:
         default="dqn",
         help="tabular: SMDP Q-learning on the cell's finite observations (adjusted only)",
     )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override one of the preset's DQNConfig fields (VALUE in JSON: 0.0003, true, "
+        '"huber"); repeatable',
+    )
     parser.add_argument("--out", required=True)
     parser.add_argument(
         "--resume",

@@ -44,6 +44,7 @@ RUN_OPTIONS = (
     "--double-dqn",
     "--select",
     "--learner",
+    "--set",
 )
 #: The files of a run folder: a folder holding any of them is never trained into anew.
 RUN_FILES = ("settings.json", "metrics.jsonl", "checkpoint.pt", "application_model.pt")
@@ -161,6 +162,10 @@ def train_main(argv: Sequence[str] | None = None) -> int:
     )
     if args.select is not None:
         config = dataclasses.replace(config, select=args.select)
+    try:
+        config = dataclasses.replace(config, **dqn_overrides(args.set))
+    except ValueError as error:
+        parser.error(f"--set: {error}")
     episodes = args.episodes if args.episodes is not None else (10**9 if args.minutes else 8700)
     config = dataclasses.replace(config, episodes=episodes)
     settings = {
@@ -223,6 +228,31 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         resume=args.resume and not restart,
         tensorboard=args.tensorboard,
     )
+
+
+def dqn_overrides(items: Sequence[str]) -> dict[str, Any]:
+    """``FIELD=VALUE`` (VALUE in JSON) as DQNConfig fields, checked against their types."""
+    fields = {f.name: f for f in dataclasses.fields(DQNConfig)}
+    result: dict[str, Any] = {}
+    for item in items:
+        field, sep, text = item.partition("=")
+        if not sep:
+            raise ValueError(f"{item!r} is not FIELD=VALUE")
+        if field not in fields or field in ("approach", "episodes", "seed"):
+            settable = ", ".join(f for f in fields if f not in ("approach", "episodes", "seed"))
+            raise ValueError(f"{field!r} is not a field to set; the fields: {settable}")
+        try:
+            value = json.loads(text)
+        except ValueError:
+            value = text  # a bare word: a string
+        default = fields[field].default
+        numeric = isinstance(value, int | float) and not isinstance(value, bool)
+        if isinstance(default, float) and numeric:
+            value = float(value)
+        if type(value) is not type(default):
+            raise ValueError(f"{field} must be like {default!r}, not {value!r}")
+        result[field] = value
+    return result
 
 
 def run_training(

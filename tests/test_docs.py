@@ -14,7 +14,16 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-COMMANDS = ("rm-check", "rm-render", "gantry-sim", "gantry-train", "gantry-eval", "gantry-compare")
+COMMANDS = (
+    "rm-check",
+    "rm-render",
+    "gantry-sim",
+    "gantry-train",
+    "gantry-eval",
+    "gantry-compare",
+    "gantry-machine",
+    "gantry-sweep",
+)
 BLOCK = re.compile(r"^```(\w*)\n(.*?)^```", re.MULTILINE | re.DOTALL)
 
 
@@ -79,10 +88,10 @@ def test_command_lines_are_true(doc: str, words: list[str], tmp_path: Path) -> N
     if name == "python" or words[0].startswith("benchmarks/"):
         script = words[1] if name == "python" else words[0]
         assert (ROOT / script).is_file(), f"{doc}: {script} is missing"
-        for word in words:
-            if word.startswith("benchmarks/jobs/"):
-                assert (ROOT / word).is_file(), f"{doc}: {word} is missing"
         return
+    for word in words:
+        if word.startswith("benchmarks/sweeps/"):
+            assert (ROOT / word).is_file(), f"{doc}: {word} is missing"
     flags = {w.split("=")[0] for w in words if w.startswith("--") and len(w) > 2}
     flags |= {f.strip("[]|") for w in words for f in re.findall(r"--[a-z-]+", w)}
     usage = help_text(name)

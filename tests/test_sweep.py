@@ -1,0 +1,148 @@
+"""gantry-sweep: the sweep file, both backends giving the same results, resuming, a
+failing point, refusing a second sweep in one folder, and the report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from gantry.sweep import SweepError, confidence, load_sweep, main, report
+
+TINY = """
+name = "tiny"
+[train]
+approach = "adjusted"
+preset = "fast"
+episodes = 2
+[grid]
+seed = [0, 1]
+[evaluate]
+episodes = 2
+hours = 0.05
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "sweep.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def results(out: Path) -> dict[str, object]:
+    """Each point's evaluation: every figure but the wall clock."""
+    found = {}
+    for folder in sorted(p for p in out.iterdir() if p.is_dir()):
+        evaluation = json.loads((folder / "evaluation.json").read_text())
+        metrics = [json.loads(line) for line in (folder / "metrics.jsonl").read_text().splitlines()]
+        for row in metrics:
+            row.pop("wall_seconds")
+        found[folder.name] = (evaluation, metrics)
+    return found
+
+
+def test_points_are_expanded_named_and_checked(tmp_path: Path) -> None:
+    sweep = load_sweep(
+        write(
+            tmp_path,
+            TINY.replace("seed = [0, 1]", 'seed = [0, 1]\ncell = ["thesis", "flow-line"]')
+            + '[[points]]\nname = "basic"\napproach = "basic"\npreset = "thesis"\n'
+            + "[[points]]\nseed = 7\n[points.dqn]\nlearning_rate = 0.0003\n",
+        )
+    )
+    names = [p.name for p in sweep.points]
+    assert len(names) == 6 and "basic" in names
+    assert "approach-adjusted__cell-flow-line__preset-fast__episodes-2__seed-1" in names
+    last = sweep.points[-1]
+    assert last.values["dqn"] == {"learning_rate": 0.0003} and last.values["seed"] == 7
+    assert "--set" in last.argv(tmp_path) and "learning_rate=0.0003" in last.argv(tmp_path)
+    tiny = load_sweep(write(tmp_path, TINY, "tiny.toml"))
+    assert tiny.fingerprint() == load_sweep(tmp_path / "tiny.toml").fingerprint()
+    assert tiny.fingerprint() != sweep.fingerprint()
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (("episodes = 2", "episodes = 2\nminutes = 1.0"), "exactly one budget"),
+        (("episodes = 2", ""), "exactly one budget"),
+        (('preset = "fast"', 'preset = "quick"'), "'quick' is not one of the adjusted"),
+        (("seed = [0, 1]", "seed = [0, 0]"), "two points are the same"),
+        (("seed = [0, 1]", "seed = []"), "grid.seed: must be a non-empty list"),
+        (("seed = [0, 1]", "colour = [1]"), "colour: unknown key"),
+        (("seed = [0, 1]", 'cell = ["nosuch"]'), "cell: nosuch: no such cell file"),
+        (("episodes = 2\n[grid]", "episodes = 2\n[train.dqn]\nlr = 1\n[grid]"), "dqn.lr"),
+        (("hours = 0.05", "hours = 0"), "evaluate.hours: must be a positive number"),
+        (('name = "tiny"', "nmae = 1"), "nmae: unknown key"),
+    ],
+)
+def test_bad_sweep_files_are_errors(
+    tmp_path: Path, change: tuple[str, str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write(tmp_path, TINY.replace(*change))
+    with pytest.raises(SweepError, match=message):
+        load_sweep(path)
+    assert main([str(path), "--out", str(tmp_path / "out")]) == 2
+    assert message.split(":")[0] in capsys.readouterr().err
+
+
+def test_local_and_ray_give_the_same_runs_and_a_rerun_resumes(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    path = write(tmp_path, TINY)
+    assert main([str(path), "--out", str(tmp_path / "local"), "--workers", "2"]) == 0
+    assert main([str(path), "--out", str(tmp_path / "ray"), "--ray"]) == 0
+    assert results(tmp_path / "local") == results(tmp_path / "ray")
+    # a rerun skips what is done; a point interrupted after training is evaluated again,
+    # one interrupted during training resumes from its checkpoint
+    local = tmp_path / "local"
+    point = next(p for p in sorted(local.iterdir()) if p.is_dir())
+    before = results(local)
+    (point / "evaluation.json").unlink()
+    (point / "point.json").write_text("{}")
+    assert main([str(path), "--out", str(local)]) == 0
+    assert "== resuming" in (point / "sweep.log").read_text()
+    assert results(local) == before
+    runs = json.loads((local / "last_run.json").read_text())
+    assert sorted(r["status"] for r in runs) == ["done", "skipped"]
+
+
+def test_a_failing_point_is_reported_and_the_others_finish(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = TINY + "[[points]]\nname = \"diverges\"\n[points.dqn]\nlearning_rate = 1e30\n"
+    path = write(tmp_path, text.replace("seed = [0, 1]", "seed = [0]"))
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out), "--workers", "2"]) == 1
+    printed = capsys.readouterr().out
+    assert "diverges failed: gantry-train exited with 2" in printed and "Q-values diverged" in printed
+    assert "1 failed: diverges" in printed
+    text_report, rows = report(out)
+    assert len(rows) == 1 and rows[0]["seeds"] == 1
+    assert "Not evaluated (failed or not run yet): diverges." in text_report
+    assert main(["--report", str(out)]) == 0
+    assert (out / "report.csv").read_text().startswith("group,seeds,measure")
+
+
+def test_a_second_sweep_is_never_run_into_the_same_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "somebody_elses.txt").write_text("data")
+    path = write(tmp_path, TINY)
+    assert main([str(path), "--out", str(out)]) == 2
+    assert "not empty and holds no sweep.json" in capsys.readouterr().err
+    other = write(tmp_path, TINY.replace("seed = [0, 1]", "seed = [5]"), "other.toml")
+    fresh = tmp_path / "fresh"
+    (fresh).mkdir()
+    (fresh / "sweep.json").write_text(json.dumps({"name": "tiny", "fingerprint": "x"}))
+    assert main([str(other), "--out", str(fresh)]) == 2
+    assert "holds another sweep" in capsys.readouterr().err
+    assert (out / "somebody_elses.txt").read_text() == "data"
+
+
+def test_confidence_interval_over_seeds() -> None:
+    mean, sd, half = confidence([1.0, 2.0, 3.0])
+    assert (mean, sd) == (2.0, 1.0) and half == pytest.approx(4.303 / 3**0.5)
+    assert confidence([5.0]) == (5.0, 0.0, 0.0)
