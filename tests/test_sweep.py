@@ -110,12 +110,14 @@ def test_local_and_ray_give_the_same_runs_and_a_rerun_resumes(tmp_path: Path) ->
 def test_a_failing_point_is_reported_and_the_others_finish(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    text = TINY + "[[points]]\nname = \"diverges\"\n[points.dqn]\nlearning_rate = 1e30\n"
+    text = TINY + '[[points]]\nname = "diverges"\n[points.dqn]\nlearning_rate = 1e30\n'
     path = write(tmp_path, text.replace("seed = [0, 1]", "seed = [0]"))
     out = tmp_path / "out"
     assert main([str(path), "--out", str(out), "--workers", "2"]) == 1
     printed = capsys.readouterr().out
-    assert "diverges failed: gantry-train exited with 2" in printed and "Q-values diverged" in printed
+    assert (
+        "diverges failed: gantry-train exited with 2" in printed and "Q-values diverged" in printed
+    )
     assert "1 failed: diverges" in printed
     text_report, rows = report(out)
     assert len(rows) == 1 and rows[0]["seeds"] == 1
