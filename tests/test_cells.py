@@ -81,13 +81,14 @@ def test_greedy_never_errs_and_delivers(name: str) -> None:
 
 @pytest.mark.parametrize("name", CELLS)
 def test_generated_labelling_tracks_the_grippers_and_the_rewards(name: str) -> None:
-    """Random actions (errors included): from the true machine state the label leads to
-    the state of the grippers after the step, with the cell's reward."""
+    """Random actions (errors included; 100,000 on the thesis's cells, 3,000 elsewhere):
+    from the true machine state the label leads to the state of the grippers after the
+    step, with the cell's reward, and 'error' holds exactly when the cell reports one."""
     config = load_cell(name)
     env, labelling, rm = GantryEnv(config), GantryLabelling(config), cell_machine(config)
     env.reset(seed=5)
     rng, u = random.Random(2), rm.initial
-    for _ in range(3_000):
+    for _ in range(100_000 if name in ("thesis", "running-example") else 3_000):
         s = env.cell.state()
         action = rng.randrange(config.n_actions)
         if rng.random() < 0.5:  # half of the time an allowed action, to move parts along

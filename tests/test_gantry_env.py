@@ -8,8 +8,6 @@ from gymnasium.utils.env_checker import check_env
 import gantry  # noqa: F401  (registers the environments)
 from gantry import CellConfig
 from gantry.env import GantryEnv, observation_labels
-from gantry.labelling import GantryLabelling
-from rewardmachines import builtin
 
 
 @pytest.mark.parametrize("env_id", ["gantry/Cell-v0", "gantry/RunningExample-v0"])
@@ -96,29 +94,3 @@ def test_replay_is_exact_and_leaves_the_env_alone() -> None:
     assert env.cell.state() == before
     _, reward, info = env.replay(snap, 7, (0, 0))
     assert info["error"]
-
-
-@pytest.mark.parametrize(("grippers", "machine"), [(2, "gantry"), (1, "running-example")])
-def test_labelling_matches_the_simulator(grippers: int, machine: str) -> None:
-    """Over 100k random steps: for the true machine state the label's gripper part is
-    the simulator's next grippers, and 'error' holds exactly when it reports an error."""
-    config = CellConfig(grippers=grippers)
-    env, labelling, rm = GantryEnv(config), GantryLabelling(config), builtin(machine)
-    env.reset(seed=5)
-    rng, u = random.Random(2), rm.initial
-    for _ in range(100_000):
-        s = env.cell.state()
-        action = rng.randrange(config.n_actions)
-        _, _, _, truncated, info = env.step(action)
-        label = labelling(u, s, action, info["state"])
-        assert ("error" in label) == (info["error"] is not None)
-        reached = rm.delta(u, label)
-        assert reached is not None
-        plus = (
-            labelling(reached[0], s, action, info["state"]) if reached[0] in rm.terminal else None
-        )
-        u = rm.step(u, label, plus).target
-        assert labelling.grippers_of(u) == tuple(env.cell.grippers)
-        if truncated:
-            env.reset()
-            u = rm.initial
