@@ -307,7 +307,10 @@ def _co_muller_cycle(g: IntGraph, live: bytearray, table: frozenset[StateSet]) -
             for w in component:
                 if w != v:
                     allowed[w] = 1
-            work.extend(g.sccs(allowed))
+            for piece in g.sccs(allowed):
+                if frozenset(labels[u] for u in piece) not in table:
+                    return _cycle_outside(g, piece, table)
+                work.append(piece)
     return None
 
 

@@ -27,10 +27,33 @@ from automata import (
 )
 
 ALPHABET = ("a", "b", "c")
-KINDS = ("buchi", "cobuchi", "muller", "rabin", "rabin-empty", "streett", "parity", "emerson-lei")
+KINDS = (
+    "buchi",
+    "cobuchi",
+    "muller",
+    "muller-complement",
+    "muller-complement-scc",
+    "rabin",
+    "rabin-empty",
+    "streett",
+    "parity",
+    "emerson-lei",
+)
 
 
-def condition_of(kind: str, states: list[int], rng: random.Random, cycle: list[int]) -> Condition:
+def _largest_scc(graph: dict[int, set[int]]) -> set[int]:
+    import networkx as nx
+
+    return max(nx.strongly_connected_components(nx.DiGraph(graph)), key=len)  # type: ignore[no-any-return]
+
+
+def condition_of(
+    kind: str,
+    states: list[int],
+    rng: random.Random,
+    cycle: list[int],
+    transitions: dict[int, dict[str, int]],
+) -> Condition:
     n = len(states)
 
     def some(fraction: float) -> frozenset[int]:
@@ -43,6 +66,21 @@ def condition_of(kind: str, states: list[int], rng: random.Random, cycle: list[i
     if kind == "muller":
         # nine random sets (almost surely not realisable) and one real cycle's states
         return Muller([*(some(0.002) for _ in range(9)), frozenset(cycle)])
+    if kind == "muller-complement":
+        # the dual of the same table (what complement() gives when the realisable
+        # inf-sets are too many to enumerate)
+        return Muller([*(some(0.002) for _ in range(9)), frozenset(cycle)]).dual(states)
+    if kind == "muller-complement-scc":
+        # the dual of a table that holds the largest SCC and nine of its subsets: the
+        # search must split that SCC
+        graph = {q: set(transitions[q].values()) for q in states}
+        big = sorted(_largest_scc(graph), key=str)
+        return Muller(
+            [
+                frozenset(big),
+                *(frozenset(rng.sample(big, max(1, len(big) // 2**k))) for k in range(1, 10)),
+            ]
+        ).dual(states)
     if kind == "rabin":
         return Rabin((some(0.1), some(0.01)) for _ in range(5))
     if kind == "rabin-empty":
@@ -68,7 +106,7 @@ def random_automaton(n: int, kind: str, rng: random.Random) -> DeterministicOmeg
         alphabet=ALPHABET,
         transitions=transitions,
         initial=0,
-        condition=condition_of(kind, states, rng, order[seen[q] :]),
+        condition=condition_of(kind, states, rng, order[seen[q] :], transitions),
     )
 
 

@@ -1,23 +1,45 @@
 """The gantry cell (thesis ch. 9): a discrete-event simulator and Gymnasium environments.
 
 Importing the package registers ``gantry/Cell-v0`` (two grippers, the thesis's
-experiment) and ``gantry/RunningExample-v0`` (one gripper, the running example).
+experiment) and ``gantry/RunningExample-v0`` (one gripper, the running example); any
+other cell is ``gymnasium.make("gantry/Cell-v0", config=load_cell("flow-shop"))``.
 """
 
 import gymnasium
 
 from gantry.cell import CellState, GantryCell, Outcome, Snapshot, judge
-from gantry.config import POSITIONS, CellConfig, ConfigError
+from gantry.cellfile import CellFileError, dump_cell, load_cell, shipped_cells
+from gantry.config import (
+    POSITIONS,
+    CellConfig,
+    ConfigError,
+    Distribution,
+    Failure,
+    Product,
+    Rewards,
+    Stage,
+    Station,
+)
 
 __all__ = [
     "POSITIONS",
     "CellConfig",
+    "CellFileError",
     "CellState",
     "ConfigError",
+    "Distribution",
+    "Failure",
     "GantryCell",
     "Outcome",
+    "Product",
+    "Rewards",
     "Snapshot",
+    "Stage",
+    "Station",
+    "dump_cell",
     "judge",
+    "load_cell",
+    "shipped_cells",
 ]
 
 for _id, _config in (

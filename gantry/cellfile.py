@@ -143,7 +143,13 @@ class _Reader:
     def fail(self, key: str, message: str) -> CellFileError:
         return CellFileError(f"{self.where}: {key}: {message}")
 
-    def keys(self, table: Any, key: str, allowed: set[str], required: set[str] = set()) -> None:  # noqa: B006
+    def keys(
+        self,
+        table: Any,
+        key: str,
+        allowed: set[str],
+        required: frozenset[str] | set[str] = frozenset(),
+    ) -> None:
         if not isinstance(table, dict):
             raise self.fail(key, f"must be a table, not {table!r}")
         unknown = sorted(set(table) - allowed)

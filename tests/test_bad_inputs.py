@@ -69,6 +69,18 @@ TRAIN: list[tuple[str, Case, str]] = [
         lambda r, t: ["--cell", str(_bad_cell(t))],
         "stations[0].processing.normal: unknown distribution",
     ),
+    ("--set unknown", lambda r, t: ["--set", "lr=1"], "'lr' is not a field to set"),
+    ("--set no value", lambda r, t: ["--set", "batch_size"], "is not FIELD=VALUE"),
+    (
+        "--set wrong type",
+        lambda r, t: ["--set", 'learning_rate="fast"'],
+        "learning_rate must be like 0.001",
+    ),
+    (
+        "--resume with --set",
+        lambda r, t: ["--resume", "--set", "batch_size=64", "--out", str(r)],
+        "cannot change it",
+    ),
     (
         "--resume with --cell",
         lambda r, t: ["--resume", "--cell", "flow-shop", "--out", str(r)],
