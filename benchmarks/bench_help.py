@@ -9,7 +9,16 @@ import sys
 import time
 from pathlib import Path
 
-COMMANDS = ("rm-check", "rm-render", "gantry-sim", "gantry-train", "gantry-eval", "gantry-compare")
+COMMANDS = (
+    "rm-check",
+    "rm-render",
+    "gantry-sim",
+    "gantry-train",
+    "gantry-eval",
+    "gantry-compare",
+    "gantry-machine",
+    "gantry-sweep",
+)
 
 
 def main() -> None:

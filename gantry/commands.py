@@ -1,4 +1,5 @@
-"""The parsers and console entry points of ``gantry-train`` and ``gantry-eval``.
+"""The parsers and console entry points of ``gantry-train``, ``gantry-eval`` and
+``gantry-machine``.
 
 Built with argparse alone: ``--help`` and usage errors answer before numpy, torch,
 sympy or the simulator are imported (:mod:`gantry.experiments` does the work).
@@ -79,6 +80,26 @@ def eval_parser() -> argparse.ArgumentParser:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--hours", type=float, default=10.0)
     return parser
+
+
+def machine_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gantry-machine",
+        description="Write the reward machine generated for a cell as a .rm file "
+        "(check it with rm-check, draw it with rm-render).",
+    )
+    parser.add_argument("cell", help=CELL_HELP.removeprefix("the cell: "))
+    parser.add_argument("-o", "--output", help="the .rm file to write (default: print it)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --output")
+    return parser
+
+
+def machine_cli() -> None:
+    machine_parser().parse_args()
+    from gantry._cli import run
+    from gantry.machine import main
+
+    run(main)
 
 
 def train_cli() -> None:

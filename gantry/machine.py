@@ -18,7 +18,6 @@ This module joins the cell with :mod:`rewardmachines`; the simulator does not im
 
 from __future__ import annotations
 
-import argparse
 import functools
 import itertools
 import sys
@@ -185,19 +184,10 @@ def machine_for(config: CellConfig) -> RewardMachine:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from gantry.cellfile import resolve_cell
-    from gantry.commands import CELL_HELP
+    from gantry.cellfile import load_cell, resolve_cell
+    from gantry.commands import machine_parser
 
-    parser = argparse.ArgumentParser(
-        prog="gantry-machine",
-        description="Write the reward machine generated for a cell as a .rm file "
-        "(check it with rm-check, draw it with rm-render).",
-    )
-    parser.add_argument("cell", help=CELL_HELP.removeprefix("the cell: "))
-    parser.add_argument("-o", "--output", help="the .rm file to write (default: print it)")
-    parser.add_argument("--force", action="store_true", help="replace an existing --output")
-    args = parser.parse_args(argv)
-    from gantry.cellfile import load_cell
+    args = machine_parser().parse_args(argv)
 
     try:
         config = load_cell(args.cell)
@@ -226,12 +216,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print(f"wrote {out}: {len(machine.states)} states, {len(machine.transitions)} transitions")
     return 0
-
-
-def cli() -> None:
-    from gantry._cli import run
-
-    run(main)
 
 
 def _number(value: float) -> float:

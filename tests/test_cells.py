@@ -259,3 +259,14 @@ def test_bad_cell_files_name_the_key(text: str, message: str) -> None:
 def test_a_missing_cell_file_names_the_shipped_ones() -> None:
     with pytest.raises(CellFileError, match=r"no such cell file.*flow-shop"):
         load_cell("no/such.toml")
+
+
+def test_gantry_sim_plays_a_cell_file(capsys: pytest.CaptureFixture[str]) -> None:
+    from gantry.sim import main as sim_main
+
+    path = shipped_cells()["flow-line"]
+    argv = ["--cell", str(path), "--episodes", "2", "--policy", "greedy"]
+    assert sim_main([*argv, "--policy", "optimal-cycle", "--bound"]) == 0
+    out = capsys.readouterr().out
+    assert "throughput bound without failures: 71.08 parts/h" in out
+    assert "optimal-cycle against greedy, paired" in out

@@ -148,3 +148,19 @@ def test_confidence_interval_over_seeds() -> None:
     mean, sd, half = confidence([1.0, 2.0, 3.0])
     assert (mean, sd) == (2.0, 1.0) and half == pytest.approx(4.303 / 3**0.5)
     assert confidence([5.0]) == (5.0, 0.0, 0.0)
+
+
+def test_ray_missing_says_how_to_install_it(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "ray" else real(name, *a)
+    )
+    with pytest.raises(SystemExit) as stopped:
+        main([str(write(tmp_path, TINY)), "--out", str(tmp_path / "out"), "--ray"])
+    assert stopped.value.code == 2
+    assert "pip install 'omega-rm[ray]'" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
