@@ -243,7 +243,7 @@ def _values(table: Any, where: str, folder: Path) -> dict[str, Any]:
         if key == "cell":
             candidate = folder / value  # a file beside the sweep file, or a shipped name
             if candidate.exists():
-                value = str(candidate)
+                value = str(candidate.resolve())  # workers may run elsewhere (Ray)
             else:
                 try:
                     resolve_cell(value)
@@ -457,6 +457,7 @@ def run_sweep(
 ) -> int:
     """Run every point not yet evaluated; 0 when all are done, 1 when some failed."""
     prepare(sweep, out, source)
+    out = out.resolve()  # on a cluster a Ray worker works in another folder
     jobs = [(p.values, str(out / p.name), sweep.evaluate) for p in sweep.points]
     runner: _Local | _Ray = _Ray(backend) if backend else _Local(workers)
 
