@@ -7,18 +7,12 @@ import shutil
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
-COMMANDS = (
-    "rm-check",
-    "rm-render",
-    "gantry-sim",
-    "gantry-train",
-    "gantry-eval",
-    "gantry-compare",
-    "gantry-machine",
-    "gantry-sweep",
-)
+# every console command the project declares
+PYPROJECT = Path(__file__).parent.parent / "pyproject.toml"
+COMMANDS = tuple(tomllib.loads(PYPROJECT.read_text())["project"]["scripts"])
 
 
 def main() -> None:
