@@ -430,16 +430,7 @@ class GantryCell:
         if not 0 <= action < moves + 1 + 2 * n:
             raise ValueError(f"action must be in 0..{moves + 2 * n}, not {action!r}")
         start = self.time
-        error, gripper, content = judge(
-            action,
-            self.location,
-            self.head,
-            self.stations,
-            self.grippers,
-            c.wait_rule,
-            lay,
-            self.parts,
-        )
+        error, gripper, content = self.verdict(action)
         reward = 0.0
         delivered = False
         rewards = lay.rewards
@@ -494,11 +485,19 @@ class GantryCell:
             self.time >= c.episode_length,
         )
 
+    def verdict(self, action: int) -> tuple[int, int, int]:
+        """:func:`judge` on ``action`` in the cell's present state."""
+        return judge(
+            action,
+            self.location,
+            self.head,
+            self.stations,
+            self.grippers,
+            self.config.wait_rule,
+            self.layout,
+            self.parts,
+        )
+
     def action_mask(self) -> list[bool]:
         """Which actions are not errors now."""
-        c, lay = self.config, self.layout
-        loc, head, stations, grippers = self.location, self.head, self.stations, self.grippers
-        return [
-            judge(a, loc, head, stations, grippers, c.wait_rule, lay, self.parts)[0] == OK
-            for a in range(c.n_actions)
-        ]
+        return [self.verdict(a)[0] == OK for a in range(self.config.n_actions)]

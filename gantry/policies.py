@@ -26,7 +26,6 @@ from gantry.cell import (
     UNPROCESSED,
     GantryCell,
     action_names,
-    judge,
 )
 from gantry.config import CellConfig
 
@@ -34,19 +33,7 @@ Policy = Callable[[GantryCell], int]
 
 
 def _valid(cell: GantryCell, action: int) -> bool:
-    return (
-        judge(
-            action,
-            cell.location,
-            cell.head,
-            cell.stations,
-            cell.grippers,
-            cell.config.wait_rule,
-            cell.layout,
-            cell.parts,
-        )[0]
-        == OK
-    )
+    return cell.verdict(action)[0] == OK
 
 
 def _move(position: int) -> int:
