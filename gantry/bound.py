@@ -15,6 +15,8 @@ Assumption (see docs/gantry.md): idling other than waiting for a station and the
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -210,6 +212,30 @@ def throughput_bound(config: CellConfig | None = None, max_states: int = MAX_BOU
         states=len(nodes),
         edges=sum(len(e) for e in out),
     )
+
+
+def relaxed_bound(config: CellConfig, max_states: int = MAX_BOUND_STATES) -> Bound:
+    """:func:`throughput_bound` of ``config`` without failures, computed once per cell:
+    the fields the bound does not read (failures, arrivals, episode length, name) are
+    set to their defaults before the cache is asked, so that every evaluation
+    configuration of one cell shares one computation."""
+    defaults = CellConfig()
+    key = dataclasses.replace(
+        config,
+        failures=False,
+        arrival=None,
+        interarrival_low=defaults.interarrival_low,
+        interarrival_high=defaults.interarrival_high,
+        first_arrival_random=defaults.first_arrival_random,
+        episode_length=defaults.episode_length,
+        name=defaults.name,
+    )
+    return _cached_bound(key, max_states)
+
+
+@functools.cache
+def _cached_bound(config: CellConfig, max_states: int) -> Bound:
+    return throughput_bound(config, max_states)
 
 
 def _howard(out: list[list[tuple[int, int, int, str]]]) -> tuple[Fraction, list[tuple[int, int]]]:

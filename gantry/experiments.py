@@ -415,15 +415,11 @@ BASELINES = ("greedy", "optimal-cycle", "thesis")
 
 def baselines_for(cell: CellConfig) -> tuple[str, ...]:
     """The baselines that exist for ``cell``."""
-    from gantry.bound import BoundUnavailable
-    from gantry.policies import _optimal_cycle
+    from gantry.policies import has_optimal_cycle
 
     names = ["greedy"]
-    try:
-        _optimal_cycle(dataclasses.replace(cell, failures=False))
+    if has_optimal_cycle(cell):
         names.append("optimal-cycle")
-    except BoundUnavailable:
-        pass
     if cell.grippers == 2 and cell.layout.is_thesis_shaped:
         names.append("thesis")
     return tuple(names)

@@ -9,8 +9,6 @@ the cycle of the throughput bound.
 
 from __future__ import annotations
 
-import dataclasses
-import functools
 import random
 from collections.abc import Callable
 
@@ -263,13 +261,12 @@ class ThesisPolicy:
         return IN
 
 
-@functools.cache
 def _optimal_cycle(config: CellConfig) -> tuple[tuple[tuple[int, ...], int], ...]:
     """The bound's optimal cycle as (cell key, action) pairs; the key is what the cycle
     state looks like to the cell: location, grippers, station statuses."""
-    from gantry.bound import COMPLETED, EMPTY_STATION, throughput_bound
+    from gantry.bound import COMPLETED, EMPTY_STATION, relaxed_bound
 
-    bound = throughput_bound(dataclasses.replace(config, failures=False))
+    bound = relaxed_bound(config)
     names = action_names(config.grippers, config.positions)
     steps = []
     for state, name in bound.cycle:
@@ -283,6 +280,17 @@ def _optimal_cycle(config: CellConfig) -> tuple[tuple[tuple[int, ...], int], ...
         action = names.index(name) if name in names else len(names) - 1
         steps.append(((location, *grippers, *statuses), action))
     return tuple(steps)
+
+
+def has_optimal_cycle(config: CellConfig) -> bool:
+    """Whether ``config``'s cell has a bound, and so an ``optimal-cycle`` policy."""
+    from gantry.bound import BoundUnavailable, relaxed_bound
+
+    try:
+        relaxed_bound(config)
+    except BoundUnavailable:
+        return False
+    return True
 
 
 class OptimalCyclePolicy:

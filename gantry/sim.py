@@ -90,14 +90,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             config = dataclasses.replace(config, episode_length=args.hours * 3600.0)
     except ConfigError as error:
         parser.error(f"--cell: {error}" if args.cell is not None else str(error))
-    unavailable = [p for p in policies if p in ("optimal-cycle",)]
-    if args.bound or unavailable:
-        from gantry.bound import BoundUnavailable, throughput_bound
+    if args.bound or "optimal-cycle" in policies:
+        from gantry.bound import BoundUnavailable, relaxed_bound
 
         try:
-            bound = throughput_bound(
-                dataclasses.replace(config, failures=False), max_states=args.bound_limit
-            )
+            if "optimal-cycle" in policies:
+                relaxed_bound(config)  # the one the policy plays (the default limit)
+            if args.bound:
+                bound = relaxed_bound(config, args.bound_limit)
         except BoundUnavailable as error:
             print(
                 f"error: no throughput bound for the cell {config.name!r}: {error}", file=sys.stderr
