@@ -57,6 +57,7 @@ from gantry.config import (
     Rewards,
     Stage,
     Station,
+    is_number,
 )
 
 TOP = {"name", "failures", "rail", "gantry", "arrivals", "stations", "stages", "products",
@@ -163,7 +164,7 @@ class _Reader:
             raise self.fail(f"{key}.{missing[0]}" if key else missing[0], "is required")
 
     def number(self, value: Any, key: str) -> float:
-        if not isinstance(value, int | float) or isinstance(value, bool):
+        if not is_number(value):
             raise self.fail(key, f"must be a number, not {value!r}")
         return float(value)
 

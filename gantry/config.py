@@ -19,7 +19,7 @@ import math
 import random
 import re
 from dataclasses import dataclass, fields
-from typing import Literal
+from typing import Literal, TypeGuard
 
 POSITIONS = ("IN", "A", "B", "OUT")
 WaitRule = Literal["here", "anywhere", "never"]
@@ -51,7 +51,7 @@ class Distribution:
                 f"{self.kind} takes {DISTRIBUTIONS[self.kind]} number(s), got {list(params)!r}"
             )
         for v in params:
-            if not _is_number(v) or not math.isfinite(v) or v < 0:
+            if not is_number(v) or not math.isfinite(v) or v < 0:
                 raise ConfigError(f"{self.kind}: needs finite non-negative numbers, not {v!r}")
         if self.kind == "uniform" and not params[0] < params[1]:
             raise ConfigError(f"uniform: needs low < high, got {list(params)!r}")
@@ -267,7 +267,7 @@ class CellConfig:
             )
         for name in ("load_input", "unload_station", "load_station", "deliver"):
             value = getattr(self.rewards, name)
-            if not _is_number(value) or not math.isfinite(value):
+            if not is_number(value) or not math.isfinite(value):
                 raise ConfigError(f"rewards.{name}: must be a finite number, not {value!r}")
         object.__setattr__(self, "_layout", Layout(self))
 
@@ -400,7 +400,7 @@ class Layout:
                     f"products[{k}].route: must follow the stages' order without repeats "
                     f"({stage_names}), got {list(product.route)}"
                 )
-            if not _is_number(product.share) or not (0 < product.share < math.inf):
+            if not is_number(product.share) or not (0 < product.share < math.inf):
                 raise ConfigError(
                     f"products[{k}].share: must be a positive number, not {product.share!r}"
                 )
@@ -509,12 +509,11 @@ class Layout:
         )
 
 
-def _is_number(value: object) -> bool:
+def is_number(value: object) -> TypeGuard[int | float]:
+    """An int or a float, not a bool."""
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def _positive(name: str, value: object) -> None:
-    if not isinstance(value, int | float) or isinstance(value, bool):
-        raise ConfigError(f"{name}: must be a positive number, not {value!r}")
-    if not math.isfinite(value) or value <= 0:
+    if not is_number(value) or not math.isfinite(value) or value <= 0:
         raise ConfigError(f"{name}: must be a positive number, not {value!r}")

@@ -29,7 +29,7 @@ from gantry.labelling import GantryLabelling
 from gantry.machine import machine_for
 from gantry.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
-from rl.dqn import PRESETS, TrainingDiverged, load_model
+from rl.dqn import PRESETS, TrainingDiverged, load_model, override_value
 from rl.seeds import episode_seed, episode_seeds
 
 #: What torch.load, pickle and json raise on a truncated, empty or foreign file.
@@ -231,27 +231,18 @@ def train_main(argv: Sequence[str] | None = None) -> int:
 
 
 def dqn_overrides(items: Sequence[str]) -> dict[str, Any]:
-    """``FIELD=VALUE`` (VALUE in JSON) as DQNConfig fields, checked against their types."""
-    fields = {f.name: f for f in dataclasses.fields(DQNConfig)}
+    """``FIELD=VALUE`` (VALUE in JSON; a bare word is a string) as DQNConfig fields,
+    checked by :func:`rl.dqn.override_value`."""
     result: dict[str, Any] = {}
     for item in items:
         field, sep, text = item.partition("=")
         if not sep:
             raise ValueError(f"{item!r} is not FIELD=VALUE")
-        if field not in fields or field in ("approach", "episodes", "seed"):
-            settable = ", ".join(f for f in fields if f not in ("approach", "episodes", "seed"))
-            raise ValueError(f"{field!r} is not a field to set; the fields: {settable}")
         try:
             value = json.loads(text)
         except ValueError:
-            value = text  # a bare word: a string
-        default = fields[field].default
-        numeric = isinstance(value, int | float) and not isinstance(value, bool)
-        if isinstance(default, float) and numeric:
-            value = float(value)
-        if type(value) is not type(default):
-            raise ValueError(f"{field} must be like {default!r}, not {value!r}")
-        result[field] = value
+            value = text
+        result[field] = override_value(field, value)
     return result
 
 

@@ -51,6 +51,7 @@ from pathlib import Path
 from typing import Any
 
 from gantry.commands import APPROACHES
+from gantry.config import is_number
 
 #: A point's values: gantry-train's options (the DQNConfig fields go under "dqn").
 OPTIONS: dict[str, type] = {
@@ -196,37 +197,31 @@ def load_sweep(path: Path) -> Sweep:
     episodes, hours = evaluate.get("episodes", 100), evaluate.get("hours", 10.0)
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 2:
         raise SweepError(f"{path}: evaluate.episodes: must be an integer of at least 2")
-    if not _number(hours) or not 0 < hours < math.inf:
+    if not is_number(hours) or not 0 < hours < math.inf:
         raise SweepError(f"{path}: evaluate.hours: must be a positive number")
     name = data.get("name", path.stem)
     return Sweep(str(name), tuple(points), {"episodes": episodes, "hours": float(hours)})
-
-
-def _number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def _values(table: Any, where: str, folder: Path) -> dict[str, Any]:
     """A table of point values, type-checked (cells resolved against ``folder``)."""
     from gantry.cellfile import resolve_cell
     from gantry.config import ConfigError
-    from rl import DQNConfig
+    from rl.dqn import override_value
 
     if not isinstance(table, dict):
         raise SweepError(f"{where}: must be a table, not {table!r}")
     out: dict[str, Any] = {}
-    fields = {f.name: f for f in dataclasses.fields(DQNConfig)}
     for key, value in table.items():
         if key == "dqn":
             if not isinstance(value, dict):
                 raise SweepError(f"{where}: dqn: must be a table of DQNConfig fields")
+            out["dqn"] = {}
             for field, v in value.items():
-                if field not in fields or field in ("approach", "episodes", "seed"):
-                    raise SweepError(f"{where}: dqn.{field}: not a DQNConfig field to set")
-                default = fields[field].default
-                if not (isinstance(v, type(default)) or (_number(v) and _number(default))):
-                    raise SweepError(f"{where}: dqn.{field}: must be like {default!r}, not {v!r}")
-            out["dqn"] = dict(value)
+                try:
+                    out["dqn"][field] = override_value(field, v)
+                except ValueError as error:
+                    raise SweepError(f"{where}: dqn.{field}: {error}") from None
             continue
         if key not in OPTIONS:
             raise SweepError(
@@ -235,7 +230,7 @@ def _values(table: Any, where: str, folder: Path) -> dict[str, Any]:
         kind = OPTIONS[key]
         ok = isinstance(value, kind) and not (kind is not bool and isinstance(value, bool))
         if kind is float:
-            ok = _number(value)
+            ok = is_number(value)
         if not ok:
             raise SweepError(f"{where}: {key}: must be a {kind.__name__}, not {value!r}")
         if key in CHOICES and value not in CHOICES[key]:

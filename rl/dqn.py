@@ -127,6 +127,27 @@ class DQNConfig:
         )
 
 
+#: What a run fixes itself and an override may not set.
+NOT_OVERRIDDEN = ("approach", "episodes", "seed")
+
+
+def override_value(field: str, value: object) -> object:
+    """``value`` for the DQNConfig ``field``, checked against the type of its default
+    (an integer is taken for a float); ValueError names the field, or lists the fields
+    that may be set."""
+    fields = {f.name: f for f in dataclasses.fields(DQNConfig)}
+    if field not in fields or field in NOT_OVERRIDDEN:
+        settable = ", ".join(f for f in fields if f not in NOT_OVERRIDDEN)
+        raise ValueError(f"{field!r} is not a field to set; the fields: {settable}")
+    default = fields[field].default
+    numeric = isinstance(value, int | float) and not isinstance(value, bool)
+    if isinstance(default, float) and numeric:
+        value = float(value)  # type: ignore[arg-type]
+    if type(value) is not type(default):
+        raise ValueError(f"{field} must be like {default!r}, not {value!r}")
+    return value
+
+
 def layout(inputs: int, outputs: int, config: DQNConfig) -> Layout:
     """The thesis's network: ``hidden_layers`` of ``hidden_units``, the first
     ``relu_layers`` of them followed by a ReLU."""
