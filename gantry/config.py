@@ -18,6 +18,7 @@ import functools
 import math
 import random
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Literal, TypeGuard
 
@@ -298,11 +299,7 @@ class Layout:
     def __init__(self, config: CellConfig) -> None:
         c = config
         self.positions = c.positions
-        for i, p in enumerate(c.positions):
-            if not isinstance(p, str) or not NAME.match(p):
-                raise ConfigError(f"positions[{i}]: must be a name (letters, digits, _), not {p!r}")
-        if len(set(c.positions)) != len(c.positions):
-            raise ConfigError(f"positions: names must differ, got {list(c.positions)}")
+        _names("positions", c.positions)
         for field in ("input", "output"):
             if getattr(c, field) not in c.positions:
                 raise ConfigError(
@@ -356,10 +353,10 @@ class Layout:
         stages = tuple(stages)
         if not stages:
             raise ConfigError("stages: a cell needs at least one stage")
+        stage_names = [s.name for s in stages]
+        _names("stages", stage_names, ".name")
         stage_of = [-1] * len(stations)
         for k, stage in enumerate(stages):
-            if not NAME.match(stage.name):
-                raise ConfigError(f"stages[{k}].name: must be a name, not {stage.name!r}")
             if not stage.stations:
                 raise ConfigError(f"stages[{k}].stations: a stage needs at least one station")
             for name in stage.stations:
@@ -370,9 +367,6 @@ class Layout:
                 if stage_of[names.index(name)] >= 0:
                     raise ConfigError(f"stages[{k}].stations: station {name!r} is in two stages")
                 stage_of[names.index(name)] = k
-        stage_names = [s.name for s in stages]
-        if len(set(stage_names)) != len(stage_names):
-            raise ConfigError(f"stages: names must differ, got {stage_names}")
         unused = [names[i] for i, k in enumerate(stage_of) if k < 0]
         if unused:
             raise ConfigError(f"stages: stations {unused} are in no stage")
@@ -383,9 +377,8 @@ class Layout:
         products = tuple(products)
         if not products:
             raise ConfigError("products: a cell needs at least one product")
+        _names("products", [p.name for p in products], ".name")
         for k, product in enumerate(products):
-            if not NAME.match(product.name):
-                raise ConfigError(f"products[{k}].name: must be a name, not {product.name!r}")
             if not product.route:
                 raise ConfigError(f"products[{k}].route: needs at least one stage")
             for step in product.route:
@@ -404,9 +397,6 @@ class Layout:
                 raise ConfigError(
                     f"products[{k}].share: must be a positive number, not {product.share!r}"
                 )
-        product_names = [p.name for p in products]
-        if len(set(product_names)) != len(product_names):
-            raise ConfigError(f"products: names must differ, got {product_names}")
         self.products = products
         total = sum(p.share for p in products)
         shares, running = [], 0.0
@@ -507,6 +497,17 @@ class Layout:
             self.failures,
             self.rewards,
         )
+
+
+def _names(field: str, names: Sequence[object], item: str = "") -> None:
+    """Every one of ``names`` a name (they become propositions and labels), none twice."""
+    for i, name in enumerate(names):
+        if not isinstance(name, str) or not NAME.match(name):
+            raise ConfigError(
+                f"{field}[{i}]{item}: must be a name (letters, digits, _), not {name!r}"
+            )
+    if len(set(names)) != len(names):
+        raise ConfigError(f"{field}: names must differ, got {list(names)}")
 
 
 def is_number(value: object) -> TypeGuard[int | float]:
