@@ -468,10 +468,11 @@ class Layout:
 
     @functools.cached_property
     def is_thesis_shaped(self) -> bool:
-        """IN, two stations, OUT in a row, one stage, one product (what the scripted
-        thesis policy and the probe states assume)."""
+        """IN, two stations, OUT in a row, one stage, one product, two grippers: what the
+        scripted thesis policy and the probe states assume."""
         return (
-            len(self.positions) == 4
+            self.grippers == 2
+            and len(self.positions) == 4
             and (self.input, self.output) == (0, 3)
             and len(self.stations) == 2
             and len(self.stages) == 1

@@ -100,7 +100,7 @@ def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
     (two grippers; none for other cells)."""
     cell = env.env if isinstance(env, RewardMachineEnv) else env
     assert isinstance(cell, GantryEnv)
-    if cell.config.grippers != 2 or not cell.config.layout.is_thesis_shaped:
+    if not cell.config.layout.is_thesis_shaped:
         return {}
     if not isinstance(env, RewardMachineEnv):
         return {name: cell.encode(state) for name, state in PROBE_STATES.items()}
@@ -411,7 +411,7 @@ def baselines_for(cell: CellConfig) -> tuple[str, ...]:
     names = ["greedy"]
     if has_optimal_cycle(cell):
         names.append("optimal-cycle")
-    if cell.grippers == 2 and cell.layout.is_thesis_shaped:
+    if cell.layout.is_thesis_shaped:
         names.append("thesis")
     return tuple(names)
 

@@ -204,7 +204,7 @@ class ThesisPolicy:
         self.greedy = GreedyPolicy()
 
     def __call__(self, cell: GantryCell) -> int:
-        if cell.config.grippers != 2 or not cell.layout.is_thesis_shaped:
+        if not cell.layout.is_thesis_shaped:
             return self.greedy(cell)
         action = self._choose(cell)
         if _valid(cell, action):
