@@ -16,6 +16,16 @@ CELL_HELP = (
 )
 
 
+def extra_missing(option: str, module: str, extra: str) -> str | None:
+    """Why ``option`` cannot work here (``module`` of the optional ``extra`` is not
+    installed), or ``None``."""
+    import importlib.util
+
+    if importlib.util.find_spec(module) is None:
+        return f"{option} needs the optional extra: pip install 'omega-rm[{extra}]'"
+    return None
+
+
 def train_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gantry-train", description="Train an approach on the cell.", allow_abbrev=False

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from gantry.cell import CellState, GantryCell
 from gantry.cellfile import cell_settings, run_cell
-from gantry.commands import APPROACHES, eval_parser, train_parser
+from gantry.commands import APPROACHES, eval_parser, extra_missing, train_parser
 from gantry.config import CellConfig, ConfigError, Distribution
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
@@ -346,11 +346,7 @@ def _tensorboard(out: Path, episode: int) -> Any:
 
 def tensorboard_missing() -> str | None:
     """Why ``--tensorboard`` cannot work here, or ``None``."""
-    import importlib.util
-
-    if importlib.util.find_spec("tensorboard") is None:
-        return "--tensorboard needs the optional extra: pip install 'omega-rm[tensorboard]'"
-    return None
+    return extra_missing("--tensorboard", "tensorboard", "tensorboard")
 
 
 # ====================================================================== evaluation

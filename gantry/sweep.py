@@ -36,7 +36,6 @@ import contextlib
 import csv
 import dataclasses
 import hashlib
-import io
 import itertools
 import json
 import math
@@ -50,7 +49,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from gantry.commands import APPROACHES
+from gantry.commands import APPROACHES, extra_missing
 from gantry.config import is_number
 
 #: A point's values: gantry-train's options (the DQNConfig fields go under "dqn").
@@ -294,7 +293,6 @@ def _slug(value: object) -> str:
 def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) -> dict[str, Any]:
     """Train and evaluate one point in ``folder`` (resuming where it stopped); what
     happened, never an exception. Runs in a worker process or a Ray task."""
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     status_path = out / "point.json"
@@ -305,7 +303,11 @@ def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) ->
     if status.get("evaluated") and (out / "evaluation.json").exists():
         return {**result, "status": "skipped", "seconds": 0.0}
     try:
-        with log.open("a", encoding="utf-8") as stream, _redirected(stream):
+        with (
+            log.open("a", encoding="utf-8") as stream,
+            contextlib.redirect_stdout(stream),
+            contextlib.redirect_stderr(stream),
+        ):
             from gantry.experiments import eval_main, train_main
 
             if not status.get("trained"):
@@ -351,12 +353,6 @@ def _code(main: Callable[[list[str]], int], argv: list[str]) -> int:
 def _last_error(log: Path) -> str | None:
     lines = [line for line in log.read_text("utf-8").splitlines() if "error" in line.lower()]
     return lines[-1].strip() if lines else None
-
-
-@contextlib.contextmanager
-def _redirected(stream: io.TextIOBase) -> Iterator[None]:
-    with contextlib.redirect_stdout(stream), contextlib.redirect_stderr(stream):
-        yield
 
 
 class _Local:
@@ -415,11 +411,7 @@ class _Ray:
 
 
 def ray_missing() -> str | None:
-    import importlib.util
-
-    if importlib.util.find_spec("ray") is None:
-        return "--ray needs the optional extra: pip install 'omega-rm[ray]'"
-    return None
+    return extra_missing("--ray", "ray", "ray")
 
 
 def prepare(sweep: Sweep, out: Path, source: Path) -> None:
