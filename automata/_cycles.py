@@ -286,10 +286,10 @@ def _muller_cycle(g: IntGraph, live: bytearray, condition: Muller) -> list[int] 
 
 def _co_muller_cycle(g: IntGraph, live: bytearray, table: frozenset[StateSet]) -> list[int] | None:
     """A cycle whose labels are none of ``table``'s sets. An SCC whose label set is not
-    in the table is such a cycle (through all of it). Any smaller cycle inside an SCC
-    misses some node, so it lies in an SCC of the SCC without that node: those are
-    searched in turn, each SCC once, and only SCCs in the table are split, so the work is
-    at most the table's size times an SCC's size times one decomposition."""
+    in the table holds such a cycle. A cycle with fewer labels inside an SCC misses some
+    label, so it lies in an SCC of the SCC without that label's nodes: those are searched
+    in turn, each SCC once, and only SCCs in the table are split, so the work is at most
+    the table's size times an SCC's labels times one decomposition."""
     labels = g.labels
     work = g.sccs(live)
     split: set[tuple[int, ...]] = set()
@@ -302,12 +302,8 @@ def _co_muller_cycle(g: IntGraph, live: bytearray, table: frozenset[StateSet]) -
         if key in split:
             continue
         split.add(key)
-        for v in component:
-            allowed = bytearray(len(labels))
-            for w in component:
-                if w != v:
-                    allowed[w] = 1
-            for piece in g.sccs(allowed):
+        for q in sorted(present, key=sort_key):
+            for piece in g.sccs(_members(g, component, frozenset({q}))):
                 if frozenset(labels[u] for u in piece) not in table:
                     return _cycle_outside(g, piece, table)
                 work.append(piece)
