@@ -120,12 +120,17 @@ def resolve_cell(name_or_path: str) -> Path:
 
 def load_cell(source: str | Path) -> CellConfig:
     """The cell a TOML file (or a shipped cell's name) describes."""
-    path = resolve_cell(str(source))
+    path, text = _read(str(source))
+    return parse_cell(text, str(path))
+
+
+def _read(source: str) -> tuple[Path, str]:
+    """The file a cell's name or path stands for, and its text."""
+    path = resolve_cell(source)
     try:
-        text = path.read_text("utf-8")
+        return path, path.read_text("utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise CellFileError(f"{path}: cannot be read: {error}") from None
-    return parse_cell(text, str(path))
 
 
 def parse_cell(text: str, where: str = "<cell>") -> CellConfig:
@@ -325,12 +330,8 @@ def run_cell(settings: dict[str, Any], where: str = "settings.json") -> CellConf
 def cell_settings(source: str) -> dict[str, str]:
     """What a run's settings keep of ``--cell``: where it came from and its text, so that
     the run can be evaluated and resumed even if the file changes or goes."""
-    path = resolve_cell(source)
-    try:
-        text = path.read_text("utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise CellFileError(f"{path}: cannot be read: {error}") from None
-    parse_cell(text, str(path))
+    path, text = _read(source)
+    parse_cell(text, str(path))  # a bad file is refused before a run folder is made
     return {"source": source, "toml": text}
 
 
