@@ -41,6 +41,9 @@ class GantryLabelling:
             [self.naming.proposition(kind, g) for kind in self.naming.kinds] for g in range(n)
         ]
         self._finished = [self.naming.proposition("finished", g) for g in range(n)]
+        self._last: (
+            tuple[CellState, tuple[int, int, tuple[int, ...], tuple[int, ...] | None]] | None
+        ) = None
 
     def grippers_of(self, u: str) -> tuple[int, ...] | None:
         """The gripper contents a machine state stands for (None: a terminal state)."""
@@ -54,20 +57,9 @@ class GantryLabelling:
         content = self._content
         if grippers is None:  # σ⁺ out of a terminal state: the grippers really held
             return self._statuses(tuple(content[g] for g in s_next.grippers), finished=-1)
-        if len(self.layout.products) == 1:
-            head = self.layout.start_content[0] if s.part_available else EMPTY
-        else:
-            head = self._head[s.next_part]
-        parts = tuple(content[p] for p in s.station_parts) if s.station_parts else None
+        location, head, stations, parts = self._indices(s)
         error, gripper, new = judge(
-            action,
-            self._position[s.location],
-            head,
-            tuple(_STATION[x] for x in s.stations),
-            grippers,
-            self.config.wait_rule,
-            self.layout,
-            parts,
+            action, location, head, stations, grippers, self.config.wait_rule, self.layout, parts
         )
         if error != OK:
             return self._statuses(grippers, finished=-1) | {"error"}
@@ -78,6 +70,26 @@ class GantryLabelling:
                 finished = gripper
             after[gripper] = new
         return self._statuses(tuple(after), finished)
+
+    def _indices(self, s: CellState) -> tuple[int, int, tuple[int, ...], tuple[int, ...] | None]:
+        """``s`` as judge's integers; kept for the last state, which counterfactual
+        experiences label once per machine state."""
+        if self._last is not None and self._last[0] is s:
+            return self._last[1]
+        content = self._content
+        if len(self.layout.products) == 1:
+            head = self.layout.start_content[0] if s.part_available else EMPTY
+        else:
+            head = self._head[s.next_part]
+        parts = tuple(content[p] for p in s.station_parts) if s.station_parts else None
+        indices = (
+            self._position[s.location],
+            head,
+            tuple(_STATION[x] for x in s.stations),
+            parts,
+        )
+        self._last = (s, indices)
+        return indices
 
     def _statuses(self, grippers: tuple[int, ...], finished: int) -> frozenset[str]:
         label = {self._kinds[g][c] for g, c in enumerate(grippers)}
