@@ -61,7 +61,7 @@ TABULAR: dict[str, Any] = {
 def make_env(
     approach: str, crm: str | None = "thesis", config: CellConfig | None = None
 ) -> gym.Env[Any, int]:
-    """The environment an approach learns on: the cell with the two-gripper machine
+    """The environment an approach learns on: the cell with its generated machine
     (grippers carried by the machine) or, for ``basic``, the plain cell (grippers seen).
     ``crm=None``: no counterfactual experiences (for acting only)."""
     config = config or CellConfig()
