@@ -644,7 +644,11 @@ def _alphabet(
         symbols = [_unquote(t) for t in headers["omega-rm-alphabet"][0]]
         width = len(aps)
         if len(symbols) > 2**width:
-            raise HOAError(f"omega-rm-alphabet: {len(symbols)} symbols in {width} propositions")
+            raise HOAError(
+                f"omega-rm-alphabet: {len(symbols)} symbols do not fit {width} propositions "
+                f"({2**width} valuations)",
+                line=headers["omega-rm-alphabet"][0][0].line,
+            )
         coded: list[tuple[Symbol, tuple[bool, ...]]] = [
             (s, tuple(bool(code >> bit & 1) for bit in range(width)))
             for code, s in enumerate(symbols)
@@ -841,7 +845,8 @@ class _AcceptanceParser:
 
     def _atom(self) -> Formula:
         if self.i >= len(self.tokens):
-            raise HOAError("Acceptance ends too early")
+            line = self.tokens[-1].line if self.tokens else None
+            raise HOAError("Acceptance ends too early", line=line)
         tok = self.tokens[self.i]
         self.i += 1
         if tok.text == "t":

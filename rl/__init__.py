@@ -10,12 +10,15 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from rl.deep_agents import DeepAgent, DeepConfig
     from rl.dqn import DQNConfig, Trainer
     from rl.qlearning import QLearningConfig, QTable, greedy_episode, train_q_learning
     from rl.replay import ReplayMemory
     from rl.wrapper import ExactCounterfactuals, Experience, RewardMachineEnv
 
 _WHERE = {
+    "DeepAgent": "rl.deep_agents",
+    "DeepConfig": "rl.deep_agents",
     "DQNConfig": "rl.dqn",
     "Trainer": "rl.dqn",
     "QLearningConfig": "rl.qlearning",
@@ -30,6 +33,8 @@ _WHERE = {
 
 __all__ = [
     "DQNConfig",
+    "DeepAgent",
+    "DeepConfig",
     "ExactCounterfactuals",
     "Experience",
     "QLearningConfig",

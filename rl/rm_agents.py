@@ -101,6 +101,23 @@ def train(
     return learner.run()
 
 
+def option_edges(env: RewardMachineEnv) -> tuple[list[tuple[int, str]], dict[int, list[int]]]:
+    """HRM's options: one per machine edge u -> v (v != u, δ_f left out), as (index of
+    u among the non-terminal states, v); and per state index the options starting there."""
+    edges: list[tuple[int, str]] = []
+    valid: dict[int, list[int]] = {}
+    for i, u in enumerate(env.machine_states):
+        targets = dict.fromkeys(
+            t.target for t in env.machine.outgoing(u) if not t.forwarding and t.target != u
+        )
+        if not targets:
+            raise ValueError(f"HRM: machine state {u!r} has no edge to another state")
+        for v in targets:
+            valid.setdefault(i, []).append(len(edges))
+            edges.append((i, v))
+    return edges, valid
+
+
 class _Base:
     def __init__(self, env: RewardMachineEnv, config: AgentConfig) -> None:
         self.env, self.c = env, config
@@ -194,18 +211,7 @@ class _HRM(_Base):
 
     def __init__(self, env: RewardMachineEnv, config: AgentConfig) -> None:
         super().__init__(env, config)
-        machine = env.machine
-        self.edges: list[tuple[int, str]] = []  # (source index, target name)
-        self.valid: dict[int, list[int]] = {}
-        for i, u in enumerate(env.machine_states):
-            targets = dict.fromkeys(
-                t.target for t in machine.outgoing(u) if not t.forwarding and t.target != u
-            )
-            if not targets:
-                raise ValueError(f"HRM: machine state {u!r} has no edge to another state")
-            for v in targets:
-                self.valid.setdefault(i, []).append(len(self.edges))
-                self.edges.append((i, v))
+        self.edges, self.valid = option_edges(env)
         self.result.options = {o: {} for o in range(len(self.edges))}
 
     def run(self) -> Training:

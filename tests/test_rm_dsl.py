@@ -54,31 +54,80 @@ def test_formula_syntax() -> None:
 
 # (text, expected message, line, column)
 BAD_INPUTS = [
-    ("states s\ninitial s\ns -> s : a &\n", "ends too early", 3, 13),
-    ("states s\ninitial s\ns -> s : a & / 1\n", "unexpected '/'", 3, 14),
+    (
+        "states s\ninitial s\ns -> s : a &\n",
+        "the text ends too early; expected '!' or '(' or 'false' or 'true' or a name",
+        3,
+        13,
+    ),
+    (
+        "states s\ninitial s\ns -> s : a & / 1\n",
+        "unexpected '/'; expected '!' or '(' or a name",
+        3,
+        14,
+    ),
     ("states s\ninitial s\ns -> s : a @ b\n", "unexpected character '@'", 3, 12),
-    ("states s\ninitial t\n", "unknown state 't'", 2, 9),
-    ("propositions a\ninitial s\ns -> s : b\n", "unknown proposition 'b'", 3, 10),
+    ("states s\ninitial t\n", "unknown state 't' (not in 'states')", 2, 9),
+    (
+        "propositions a\ninitial s\ns -> s : b\n",
+        "unknown proposition 'b' (not in 'propositions')",
+        3,
+        10,
+    ),
     ("states s, s\ninitial s\n", "state 's' is declared twice", 1, 11),
     ("propositions a, a\ninitial s\n", "proposition 'a' is declared twice", 1, 17),
-    ("initial s\ninitial s\n", "'initial' is declared twice", 2, 1),
-    ("s -> s : true\n", "missing 'initial'", 1, 1),
-    ("initial s\nterminal s\ns -> s : true\n", "terminal state 's' has no δ_u", 3, 3),
-    ("initial s\nt ~> s : true\n", "'~>' (forwarding, δ_f) must leave a terminal state", 2, 3),
-    ("initial s\ns -> s : else\ns -> s : else\n", "already has an 'else'", 3, 10),
-    ("initial s\ns -> s : a / 1e999\n", "not a finite number", 2, 14),
-    ('initial "s\n', "unexpected character", 1, 9),
+    ("initial s\ninitial s\n", "'initial' is declared twice (first on line 1)", 2, 1),
+    ("s -> s : true\n", "missing 'initial' declaration", 1, 1),
+    (
+        "initial s\nterminal s\ns -> s : true\n",
+        "terminal state 's' has no δ_u transitions; use '~>' for its forwarding (δ_f)",
+        3,
+        3,
+    ),
+    (
+        "initial s\nt ~> s : true\n",
+        "'~>' (forwarding, δ_f) must leave a terminal state; 't' is not terminal",
+        2,
+        3,
+    ),
+    (
+        "initial s\ns -> s : else\ns -> s : else\n",
+        "state 's' already has an 'else' transition",
+        3,
+        10,
+    ),
+    ("initial s\ns -> s : a / 1e999\n", "reward '1e999' is not a finite number", 2, 14),
+    ('initial "s\n', "unexpected character '\"'", 1, 9),
     ('initial s\ns -> "" : true\n', "a state name cannot be empty", 2, 6),
     ('states a, ""\ninitial a\n', "a state name cannot be empty", 1, 11),
     (
         "initial s\ns -> s : a & (" + "(" * 200 + "a" + ")" * 201 + "\n",
-        "nested too deeply",
+        "formula nested too deeply (more than 100 levels of parentheses and '!')",
         2,
         114,
     ),
-    ("initial s\ns -> s : " + "!" * 300 + "a\n", "nested too deeply", 2, 110),
-    ("initial s\naccept {}\n", "unexpected '}'", 2, 9),
-    ("initial s\ns -> s : a / x\n", "expected a number", 2, 14),
+    (
+        "initial s\ns -> s : " + "!" * 300 + "a\n",
+        "formula nested too deeply (more than 100 levels of parentheses and '!')",
+        2,
+        110,
+    ),
+    ("initial s\naccept {}\n", "unexpected '}'; expected a name or a quoted name", 2, 9),
+    ("initial s\ns -> s : a / x\n", "unexpected 'x'; expected a number", 2, 14),
+    ('name "a"\nname "b"\ninitial s\n', "'name' is declared twice (first on line 1)", 2, 1),
+    (
+        "propositions a\npropositions b\ninitial s\n",
+        "'propositions' is declared twice (first on line 1)",
+        2,
+        1,
+    ),
+    ("states s\nstates s\ninitial s\n", "'states' is declared twice (first on line 1)", 2, 1),
+    (
+        "initial s\nterminal t\ns -> t : true\nt ~> s : else\nt ~> s : else\n",
+        "state 't' already has an 'else' transition",
+        5,
+        10,
+    ),
 ]
 
 
@@ -87,7 +136,7 @@ def test_bad_input_names_its_place(text: str, message: str, line: int, column: i
     with pytest.raises(DSLError) as info:
         parse(text, path="m.rm")
     error = info.value
-    assert message in str(error)
+    assert str(error) == f"m.rm:{line}:{column}: {message}"
     assert (error.line, error.column) == (line, column), str(error)
     assert str(error).startswith(f"m.rm:{line}:{column}: ")
     assert "\n" not in str(error)
