@@ -190,7 +190,8 @@ class DeepAgent:
         return 1.0 + share * (c.final_epsilon - 1.0)
 
     def _greedy_or_random(self, values: Array, epsilon: float, allowed: list[int]) -> int:
-        if self.rng.random() < epsilon:
+        # Greedy play draws nothing, so that evaluating snapshots leaves training as it is.
+        if epsilon > 0 and self.rng.random() < epsilon:
             return allowed[self.rng.randrange(len(allowed))]
         return max(allowed, key=lambda a: (values[a], -a))
 

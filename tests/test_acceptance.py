@@ -107,6 +107,21 @@ def test_rejecting_sink(condition: Condition, inf: frozenset[str]) -> None:
     assert not extended.accepts({"sink"})
 
 
+@pytest.mark.parametrize("order", ["min", "max"])
+@pytest.mark.parametrize("kind", ["even", "odd"])
+@pytest.mark.parametrize("priorities", [{}, {"q0": 0}, {"q0": 1}, {"q0": 2, "q1": 5}])
+def test_a_parity_sink_rejects_for_every_order_and_kind(
+    order: str, kind: str, priorities: dict[str, int]
+) -> None:
+    condition = Parity(priorities, order=order, kind=kind)  # type: ignore[arg-type]
+    extended = condition.with_rejecting_sink("sink")
+    assert not extended.accepts({"sink"})
+    for inf in ({"q0"}, {"q1"}, {"q0", "q1"}):
+        assert extended.accepts(inf) == condition.accepts(inf)
+    assert isinstance(extended, Parity)
+    assert (extended.order, extended.kind) == (order, kind)
+
+
 def test_emerson_lei_condition() -> None:
     condition = EmersonLei(Inf({"q0"}) & Inf({"q1"}))
     assert condition.accepts({"q0", "q1"})

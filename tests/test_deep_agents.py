@@ -129,6 +129,21 @@ def test_a_saved_state_continues_as_an_uninterrupted_run(learner: str) -> None:
         DeepAgent(corridor_env(learner), small(learner, steps=999)).load_state_dict(state)
 
 
+def test_evaluating_snapshots_leaves_training_as_it_is() -> None:
+    plain = DeepAgent(corridor_env("hrm"), small("hrm", steps=1500))
+    plain.train()
+    watched = DeepAgent(corridor_env("hrm"), small("hrm", steps=1500))
+    lengths: list[int] = []
+    watched.train(
+        every=500,
+        on_tick=lambda steps, agent: lengths.append(
+            agent.greedy_episode(corridor_env("hrm"), seed=0).length
+        ),
+    )
+    assert len(lengths) == 3 and watched.episodes == plain.episodes
+    assert np.array_equal(watched.options.q.flat, plain.options.q.flat)
+
+
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [

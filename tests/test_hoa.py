@@ -104,3 +104,56 @@ def test_rabin_header() -> None:
 def test_bad_hoa(text: str, message: str) -> None:
     with pytest.raises(HOAError, match=message):
         read_hoa(text)
+
+
+@pytest.mark.parametrize("order", ["min", "max"])
+@pytest.mark.parametrize("kind", ["even", "odd"])
+@pytest.mark.parametrize("n", [1, 2, 3, 5])
+def test_the_written_parity_formula_is_the_parity_condition(order: str, kind: str, n: int) -> None:
+    """Writer and reader share the canonical formula, so a round trip cannot check it:
+    here it is checked against the definition, for every set of marks seen infinitely
+    often (never empty: an automaton gives every state a priority)."""
+    import itertools
+
+    from automata.hoa import _parity_formula, _shape, _tokenize
+
+    formula = _shape(_tokenize(_parity_formula(order, kind, n)), n)
+    good = 0 if kind == "even" else 1
+    for size in range(1, n + 1):
+        for inf in itertools.combinations(range(n), size):
+            decisive = (min if order == "min" else max)(inf)
+            assert formula.holds(frozenset(inf)) == (decisive % 2 == good), (inf, formula)
+
+
+def test_written_hoa_text_for_each_condition_kind() -> None:
+    """The whole text, as other tools read it: acc-name, Acceptance and the marks."""
+    p = frozenset({"p"})
+    none: frozenset[str] = frozenset()
+    transitions = {"a": {p: "b", none: "a"}, "b": {p: "a", none: "b"}}
+
+    def text(condition: object) -> str:
+        automaton = DeterministicOmegaAutomaton(
+            states={"a", "b"},
+            alphabet={p, none},
+            transitions=transitions,
+            initial="a",
+            condition=condition,  # type: ignore[arg-type]
+        )
+        return write_hoa(automaton, name="two")
+
+    body = '--BODY--\nState: 0 "a"{}\n[!0] 0\n[0] 1\nState: 1 "b"{}\n[!0] 1\n[0] 0\n--END--\n'
+    head = 'HOA: v1\nname: "two"\nStates: 2\nStart: 0\nAP: 1 "p"\n'
+    props = "properties: state-acc explicit-labels trans-labels deterministic\n"
+    cases = [
+        (Buchi({"b"}), "acc-name: Buchi\nAcceptance: 1 Inf(0)\n", ("", " {0}")),
+        (Rabin([({"a"}, {"b"})]), "acc-name: Rabin 1\nAcceptance: 2 (Fin(0)&Inf(1))\n",
+         (" {0}", " {1}")),
+        (
+            Parity({"a": 1, "b": 2}, order="max", kind="odd"),
+            "acc-name: parity max odd 3\n"
+            "Acceptance: 3 Fin(2) & (Inf(1) | (Fin(0)))\n",
+            (" {1}", " {2}"),
+        ),
+    ]  # fmt: skip
+    for condition, acceptance, (mark_a, mark_b) in cases:
+        assert text(condition) == head + acceptance + props + body.format(mark_a, mark_b)

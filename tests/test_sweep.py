@@ -164,3 +164,31 @@ def test_ray_missing_says_how_to_install_it(
     assert stopped.value.code == 2
     assert "pip install 'omega-rm[ray]'" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_an_archive_keeps_the_finished_points_for_the_report_and_a_rerun(
+    tmp_path: Path,
+) -> None:
+    """benchmarks/sweep_archive.py keeps what the report needs (no checkpoints); a
+    sweep run into a copy of it skips the kept points and runs the rest."""
+    import shutil
+    import subprocess
+    import sys
+
+    text = TINY + '[[points]]\nname = "diverges"\n[points.dqn]\nlearning_rate = 1e30\n'
+    path = write(tmp_path, text.replace("seed = [0, 1]", "seed = [0]"))
+    out, kept, again = tmp_path / "out", tmp_path / "kept", tmp_path / "again"
+    assert main([str(path), "--out", str(out), "--workers", "2"]) == 1
+    script = Path(__file__).parent.parent / "benchmarks" / "sweep_archive.py"
+    done = subprocess.run(
+        [sys.executable, str(script), str(out), str(kept)], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    finished = [p.name for p in out.iterdir() if p.is_dir() and p.name != "diverges"]
+    assert done.stdout.split() == finished
+    assert not list(kept.rglob("*.pt")) and not (kept / "diverges").exists()
+    assert report(kept)[0] == report(out)[0].replace(f"({out})", f"({kept})")
+    shutil.copytree(kept, again)
+    assert main([str(path), "--out", str(again), "--workers", "2"]) == 1
+    runs = json.loads((again / "last_run.json").read_text())
+    assert sorted(r["status"] for r in runs) == ["failed", "skipped"]
