@@ -1,14 +1,15 @@
 """The six reward-machine learners on Q-networks (rl.deep_agents) on an office-world
-task, the observation the agent's (x, y) coordinates, not a table's cell index.
+task; the networks see the agent's (x, y) coordinates (``--observation xy``) or a
+one-hot of its cell (``one-hot``).
 
 Every ``--tick`` steps the greedy policy plays one episode (the world is deterministic)
 of at most ``--horizon`` steps; its normalised reward is the optimal policy's steps
 (value iteration on the product of cells and machine states) over its own, 0 if it does
 not finish the task.
 
-Run: ``python benchmarks/deep_learners.py [--task coffee] [--seeds 3] [--steps 60000]
-[--tick 3000] [--workers 1] [--out DIR]``. Writes curves.csv, summary.md and
-deep_learners.png into DIR (default ``out/deep``) and prints the summary.
+Run: ``python benchmarks/deep_learners.py [--task coffee] [--observation xy|one-hot]
+[--seeds 3] [--steps 60000] [--tick 3000] [--workers 1] [--out DIR]``. Writes curves.csv,
+summary.md and deep_learners.png into DIR (default ``out/deep``), prints the summary.
 """
 
 from __future__ import annotations
@@ -22,27 +23,32 @@ from pathlib import Path
 
 from rl.deep_agents import LEARNERS, DeepAgent, DeepConfig
 from rl.domains import office
+from rl.domains.grid import OneHotCell, cell_of
 from rl.domains.model import greedy_steps, optimal_q
 from rl.wrapper import RewardMachineEnv
 
 
-def environment(task: str, horizon: int, crm: bool) -> RewardMachineEnv:
+def environment(task: str, horizon: int, crm: bool, observation: str) -> RewardMachineEnv:
+    world = office.OfficeWorld(horizon=horizon)
     return RewardMachineEnv(
-        office.OfficeWorld(horizon=horizon),
+        OneHotCell(world) if observation == "one-hot" else world,
         office.office_machine(task),
         office.labelling,
         mode="original",
         crm="thesis" if crm else None,
+        state_of=cell_of,
     )
 
 
-def run(job: tuple[str, str, int, int, int, int, int]) -> tuple[str, int, list[float], float]:
-    task, learner, seed, steps, tick, horizon, best = job
+def run(
+    job: tuple[str, str, str, int, int, int, int, int],
+) -> tuple[str, int, list[float], float]:
+    task, observation, learner, seed, steps, tick, horizon, best = job
     agent = DeepAgent(
-        environment(task, 1000, learner.startswith("crm")),
+        environment(task, 1000, learner.startswith("crm"), observation),
         DeepConfig(learner=learner, steps=steps, seed=seed),
     )
-    judge = environment(task, horizon, False)
+    judge = environment(task, horizon, False, observation)
     points: list[float] = []
 
     def evaluate(_: int, trained: DeepAgent) -> None:
@@ -61,6 +67,7 @@ def first_at(points: list[float], level: float, tick: int) -> int | None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--task", default="coffee")
+    parser.add_argument("--observation", choices=["xy", "one-hot"], default="xy")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--steps", type=int, default=60_000)
     parser.add_argument("--tick", type=int, default=3_000)
@@ -79,7 +86,7 @@ def main() -> None:
         parser.error(f"task {args.task!r} needs more than --horizon {args.horizon} steps")
     args.out.mkdir(parents=True, exist_ok=True)
     jobs = [
-        (args.task, learner, seed, args.steps, args.tick, args.horizon, best)
+        (args.task, args.observation, learner, seed, args.steps, args.tick, args.horizon, best)
         for learner in LEARNERS
         for seed in range(args.seeds)
     ]
@@ -92,8 +99,8 @@ def main() -> None:
             for k, p in enumerate(points):
                 writer.writerow([args.task, learner, seed, (k + 1) * args.tick, f"{p:.4f}"])
     lines = [
-        f"task {args.task}: optimal policy {best} steps; greedy episode every {args.tick} "
-        f"steps, {args.seeds} seeds, {args.steps} steps",
+        f"task {args.task}, observation {args.observation}: optimal policy {best} steps; "
+        f"greedy episode every {args.tick} steps, {args.seeds} seeds, {args.steps} steps",
         "",
         "| learner | optimal from (median over seeds) | seeds optimal at the end "
         "| final: median [min, max] | seconds per run |",
@@ -112,7 +119,7 @@ def main() -> None:
         )
     (args.out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    plot(results, args.tick, args.task, args.out / "deep_learners.png")
+    plot(results, args.tick, f"{args.task}, {args.observation}", args.out / "deep_learners.png")
 
 
 def plot(
@@ -133,7 +140,7 @@ def plot(
             x, [min(c) for c in columns], [max(c) for c in columns], alpha=0.15,
             color=line.get_color(),
         )  # fmt: skip
-    ax.set_title(f"office, {task}: Q-networks on (x, y)")
+    ax.set_title(f"office, {task}: Q-networks")
     ax.set_xlabel("training steps (thousands)")
     ax.set_ylabel("greedy policy, normalised (median, range)")
     ax.set_ylim(-0.05, 1.1)

@@ -154,7 +154,15 @@ class DeepAgent:
             raise ValueError("the crm learners need RewardMachineEnv(..., crm='thesis' or 'exact')")
         self.env = env
         self.n_actions = int(env.action_space.n)  # type: ignore[attr-defined]
-        self.obs_size = int(env.env.observation_space.shape[0])  # type: ignore[index]
+        space = env.env.observation_space
+        self.obs_size = int(space.shape[0])  # type: ignore[index]
+        # Inputs scaled to [0, 1] by the observation space's bounds where they are finite:
+        # raw coordinates (0 to 11, say) learn far slower.
+        low = np.asarray(getattr(space, "low", np.zeros(self.obs_size)), np.float64)
+        high = np.asarray(getattr(space, "high", np.ones(self.obs_size)), np.float64)
+        finite = np.isfinite(low) & np.isfinite(high) & (high > low)
+        self._low = np.where(finite, low, 0.0).astype(np.float32)
+        self._span = np.where(finite, high - low, 1.0).astype(np.float32)
         self.n_machine = len(env.machine_states)
         phi = potentials(env.machine, c.shaping_gamma) if c.shaping else {}
         # Per machine-state index; the last entry (index -1) is F's 0.
@@ -195,14 +203,19 @@ class DeepAgent:
             return allowed[self.rng.randrange(len(allowed))]
         return max(allowed, key=lambda a: (values[a], -a))
 
+    def scale(self, env_obs: Array) -> Array:
+        """Observations (one or a batch) as the networks take them."""
+        scaled: Array = (np.asarray(env_obs, np.float32) - self._low) / self._span
+        return scaled
+
     def _input(self, env_obs: Array, machine: int) -> Array:
         one_hot = np.zeros(self.n_machine, np.float32)
         if machine >= 0:
             one_hot[machine] = 1.0
-        return np.concatenate([env_obs, one_hot])
+        return np.concatenate([self.scale(env_obs), one_hot])
 
     def _option_input(self, env_obs: Array, option: int) -> Array:
-        return np.concatenate([env_obs, self._option_eye[option]])
+        return np.concatenate([self.scale(env_obs), self._option_eye[option]])
 
     def act(self, env_obs: Array, machine: int, option: int | None, epsilon: float) -> int:
         """The low-level action: of the Q-network on (observation, machine state) or,
@@ -231,10 +244,10 @@ class DeepAgent:
         following = np.array([e.next_machine for e in experiences])
         terminal = np.array([e.terminal for e in experiences])
         durations = np.array([e.duration for e in experiences], np.float32)
-        inputs = np.hstack([np.stack([e.observation for e in experiences]), eye[machines]])
-        next_inputs = np.hstack(
-            [np.stack([e.next_observation for e in experiences]), eye[following]]
-        )
+        observations = self.scale(np.stack([e.observation for e in experiences]))
+        inputs = np.hstack([observations, eye[machines]])
+        next_observations = self.scale(np.stack([e.next_observation for e in experiences]))
+        next_inputs = np.hstack([next_observations, eye[following]])
         next_inputs[terminal] = 0.0
         rewards = np.array([e.reward for e in experiences], np.float32)
         self.net.memory.add_many(
@@ -272,8 +285,8 @@ class DeepAgent:
         duration = float(info.get("duration", 1.0))
         durations = np.full(k, duration, np.float32)
         rewards = self._shaped(rewards, starts, reached_index, durations)
-        obs = np.broadcast_to(env_obs, (k, len(env_obs)))
-        next_obs = np.broadcast_to(next_env_obs, (k, len(env_obs)))
+        obs = np.broadcast_to(self.scale(env_obs), (k, len(env_obs)))
+        next_obs = np.broadcast_to(self.scale(next_env_obs), (k, len(env_obs)))
         next_inputs = np.hstack([next_obs, self._option_eye])
         next_inputs[done] = 0.0
         self.options.memory.add_many(

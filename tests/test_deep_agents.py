@@ -86,9 +86,13 @@ def test_hrm_rewards_each_option_by_the_edge_the_step_takes() -> None:
         ("left_done", "both"): False,
         ("right_done", "both"): True,
     }
-    # each option sees its own one-hot beside the observation
+    # each option sees its own one-hot beside the observation, scaled to [0, 1] by the
+    # observation space (cell 1 of 0..4), and the next cell (0) as next input
     k = len(agent.edges)
     assert np.array_equal(memory.inputs[:k, -k:], np.eye(k))
+    assert np.allclose(memory.inputs[:k, 0], 0.25)
+    kept = ~(memory.terminals[:k] > 0.5)
+    assert np.allclose(memory.next_inputs[:k, 0][kept], 0.0)
 
 
 def test_shaping_adds_the_potential_difference() -> None:

@@ -115,3 +115,21 @@ def test_office_map_as_text() -> None:
     rows = office.OfficeWorld().render_text().splitlines()
     assert len(rows) == office.HEIGHT and all(len(r) == office.WIDTH for r in rows)
     assert rows[office.HEIGHT - 1 - 1][2] == "A" and rows[office.HEIGHT - 1 - 4][4] == "O"
+
+
+def test_a_one_hot_cell_names_the_same_cell_and_labels() -> None:
+    import numpy as np
+
+    from rl.domains.grid import OneHotCell, cell_of
+
+    world = OneHotCell(office.OfficeWorld(horizon=5))
+    obs, info = world.reset(seed=0)
+    assert world.observation_space.contains(obs) and obs.sum() == 1.0
+    assert int(np.argmax(obs)) == info["cell"][0] * 12 + info["cell"][1]
+    env = RewardMachineEnv(
+        world, office.office_machine("coffee"), office.labelling, state_of=cell_of, mode="original"
+    )
+    env.reset(seed=0)
+    for action in (1, 1):  # right, right: onto the decoration at (4, 1)
+        _, _, terminated, _, info = env.step(action)
+    assert info["label"] == frozenset({"decoration"}) and terminated

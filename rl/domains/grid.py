@@ -46,3 +46,26 @@ class GridWorld(gym.Env[NDArray[np.float32], int]):
         self.cell = self._move(self.cell, int(action))
         self.t += 1
         return self._obs(), 0.0, False, self.t >= self.horizon, {"cell": self.cell}
+
+
+class OneHotCell(gym.ObservationWrapper[NDArray[np.float32], int, NDArray[np.float32]]):
+    """A grid world whose observation is a one-hot of the agent's cell instead of its
+    coordinates (what a Q-network fits without having to learn the walls from (x, y));
+    ``info["cell"]`` still names the cell, for the labelling
+    (``RewardMachineEnv(..., state_of=cell_of)``)."""
+
+    def __init__(self, env: GridWorld) -> None:
+        super().__init__(env)
+        self.side = int(env.observation_space.high[0]) + 1  # type: ignore[attr-defined]
+        self.observation_space = gym.spaces.Box(0, 1, (self.side**2,), dtype=np.float32)
+
+    def observation(self, observation: NDArray[np.float32]) -> NDArray[np.float32]:
+        one_hot = np.zeros(self.side**2, np.float32)
+        one_hot[int(observation[0]) * self.side + int(observation[1])] = 1.0
+        return one_hot
+
+
+def cell_of(observation: object, info: dict[str, Any]) -> Cell:
+    """The cell a grid world's ``info`` names (for ``RewardMachineEnv``'s ``state_of``)."""
+    cell: Cell = info["cell"]
+    return cell
