@@ -140,7 +140,10 @@ def _valuation_encoding(
     known = set(props)
     for symbol in alphabet:
         if not isinstance(symbol, frozenset) or not symbol <= known:
-            raise HOAError(f"symbol {symbol!r} is not a set of the given propositions")
+            raise HOAError(
+                f"symbol {_symbol_text(symbol)} is not a set of the propositions given "
+                f"({', '.join(props)})"
+            )
 
     def encode_valuation(symbol: Symbol) -> str:
         assert isinstance(symbol, frozenset)

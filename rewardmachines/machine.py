@@ -161,7 +161,10 @@ class RewardMachine:
         return state
 
     def _guard(self, guard: object, where: str) -> Guard:
-        formula = normalise(guard)
+        try:
+            formula = normalise(guard)
+        except RewardMachineError as error:
+            raise RewardMachineError(f"{where}: {error}") from None
         unknown = propositions_of(formula) - set(self.propositions)
         if unknown:
             raise RewardMachineError(f"{where}: unknown proposition {sorted(unknown)[0]!r}")

@@ -157,3 +157,58 @@ def test_written_hoa_text_for_each_condition_kind() -> None:
     ]  # fmt: skip
     for condition, acceptance, (mark_a, mark_b) in cases:
         assert text(condition) == head + acceptance + props + body.format(mark_a, mark_b)
+
+
+def test_alphabets_other_than_a_power_set_are_coded_in_binary() -> None:
+    x, xy = frozenset({"x"}), frozenset({"x", "y"})
+    some_sets = DeterministicOmegaAutomaton(
+        states={"q"},
+        alphabet={x, xy},
+        transitions={"q": {x: "q", xy: "q"}},
+        initial="q",
+        condition=Buchi({"q"}),
+    )
+    text = write_hoa(some_sets)
+    assert 'AP: 1 "s0"\nomega-rm-alphabet: "{x}" "{x,y}"\n' in text
+    assert text.endswith('State: 0 "q" {0}\n[!0] 0\n[0] 0\n--END--\n')
+    one_letter = DeterministicOmegaAutomaton(
+        states={"q"}, alphabet={"z"}, transitions={"q": {"z": "q"}}, initial="q",
+        condition=Buchi({"q"}),
+    )  # fmt: skip
+    text = write_hoa(one_letter)
+    assert 'AP: 0\nomega-rm-alphabet: "z"\n' in text and "[t] 0\n" in text
+    assert read_hoa(text) == one_letter
+    with pytest.raises(HOAError) as raised:
+        write_hoa(some_sets, propositions=["x"])
+    assert str(raised.value) == "symbol {x,y} is not a set of the propositions given (x)"
+
+
+@pytest.mark.parametrize(
+    "acceptance",
+    [
+        "acc-name: parity min even 1\nAcceptance: 1 Fin(0)\n",  # not the name's formula
+        "acc-name: parity least even 1\nAcceptance: 1 Inf(0)\n",  # no such order
+        "acc-name: parity min even 2\nAcceptance: 1 Inf(0)\n",  # more priorities than sets
+        "acc-name: parity min even 1\nAcceptance: 1 Inf(0)\n",  # state 1 has no priority
+        "acc-name: Rabin 1\nAcceptance: 2 Inf(1) & Fin(0)\n",  # not the canonical order
+        "acc-name: Streett 2\nAcceptance: 2 Fin(0) | Inf(1)\n",  # promises four sets
+    ],
+)
+def test_an_acc_name_its_formula_does_not_match_is_read_by_the_formula(acceptance: str) -> None:
+    """The formula decides; the name is only a shortcut when it agrees."""
+    text = (
+        'HOA: v1\nStates: 2\nStart: 0\nAP: 1 "p"\n' + acceptance
+        + "--BODY--\nState: 0 {0}\n[0] 1\n[!0] 0\nState: 1 {1}\n[t] 0\n--END--\n"
+    )  # fmt: skip
+    if "Acceptance: 1" in acceptance:
+        text = text.replace("State: 1 {1}", "State: 1")
+    assert isinstance(read_hoa(text).condition, EmersonLei)
+
+
+def test_hoa_without_an_ap_header_reads_one_letter() -> None:
+    automaton = read_hoa(
+        "HOA: v1\nStates: 1\nStart: 0\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[t] 0\n"
+        "--END--\n"
+    )
+    assert automaton.alphabet == {frozenset()}
+    assert automaton.find_accepted() is not None

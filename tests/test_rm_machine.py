@@ -223,18 +223,64 @@ def test_cross_product_and_product_step(running: RewardMachine) -> None:
     assert running.product_step(labelling, ("IN", LE), "bad", "IN") == (("IN", LE), 0.0, True)
 
 
+T = Transition
+ELSE = {"otherwise": True}
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
         ({"initial": "nowhere"}, "initial state: unknown state 'nowhere'"),
         ({"states": ["s", "s"]}, "state 's' is declared twice"),
+        ({"states": ["s", ""]}, "a state name must be a non-empty string, not ''"),
+        ({"propositions": ["a", "a"]}, "proposition 'a' is declared twice"),
+        ({"propositions": [3]}, "a proposition name must be a non-empty string, not 3"),
         ({"terminal": ["x"]}, "terminal state: unknown state 'x'"),
-        ({"accepting": [[]]}, "accepting set 1 is empty"),
-        ({"transitions": [Transition("s", "s", sympy.Symbol("zz"))]}, "unknown proposition 'zz'"),
-        ({"transitions": [Transition("s", "s", sympy.true, float("nan"))]}, "finite"),
-        ({"transitions": [Transition("s", "q", sympy.true)]}, "target: unknown state 'q'"),
-        ({"transitions": [Transition("s", "s", forwarding=True)]}, "must leave a terminal"),
-        ({"assume": 3}, "must be a sympy Boolean"),
+        ({"accepting": [["x"]]}, "accepting set 1: unknown state 'x'"),
+        ({"accepting": [["s"], []]}, "accepting set 2 is empty"),
+        (
+            {"transitions": [T("s", "s", sympy.Symbol("zz"))]},
+            "transition 's' -> 's': unknown proposition 'zz'",
+        ),
+        (
+            {"transitions": [T("s", "s", "a")]},
+            "transition 's' -> 's': a guard must be a sympy Boolean formula, not 'a'",
+        ),
+        (
+            {"transitions": [T("q", "s", sympy.true)]},
+            "transition 'q' -> 's': source: unknown state 'q'",
+        ),
+        (
+            {"transitions": [T("s", "q", sympy.true)]},
+            "transition 's' -> 'q': target: unknown state 'q'",
+        ),
+        (
+            {"transitions": [T("s", "s", sympy.true, "1")]},  # type: ignore[arg-type]
+            "transition 's' -> 's': reward must be a number, not '1'",
+        ),
+        (
+            {"transitions": [T("s", "s", sympy.true, True)]},
+            "transition 's' -> 's': reward must be a number, not True",
+        ),
+        (
+            {"transitions": [T("s", "s", sympy.true, float("nan"))]},
+            "transition 's' -> 's': reward must be finite, not nan",
+        ),
+        (
+            {"transitions": [T("s", "s", forwarding=True)]},
+            "transition 's' -> 's': a forwarding (δ_f) transition must leave a terminal state",
+        ),
+        (
+            {"states": ["s", "t"], "terminal": ["t"], "transitions": [T("t", "s", sympy.true)]},
+            "transition 't' -> 's': terminal state 't' has no δ_u transitions "
+            "(write a forwarding transition '~>' for δ_f)",
+        ),
+        (
+            {"states": ["s", "t"], "transitions": [T("s", "s", **ELSE), T("s", "t", **ELSE)]},
+            "state 's' has two 'else' transitions",
+        ),
+        ({"assume": 3}, "assume: a guard must be a sympy Boolean formula, not 3"),
+        ({"assume": sympy.Symbol("z")}, "assume: unknown proposition 'z'"),
     ],
 )
 def test_constructor_validation(kwargs: dict[str, object], message: str) -> None:
@@ -245,8 +291,27 @@ def test_constructor_validation(kwargs: dict[str, object], message: str) -> None
         "transitions": [],
     }
     arguments.update(kwargs)
-    with pytest.raises(RewardMachineError, match=message):
+    with pytest.raises(RewardMachineError) as raised:
         RewardMachine(**arguments)  # type: ignore[arg-type]
+    assert str(raised.value) == message
+
+
+def test_valuation_and_product_errors_name_the_proposition_and_state() -> None:
+    machine = RewardMachine(
+        states=["s", "t"], propositions=["a"], initial="s", transitions=[T("s", "s", sympy.true)]
+    )
+    with pytest.raises(RewardMachineError) as raised:
+        machine.valuation({"a", "q"})
+    assert str(raised.value) == "unknown proposition 'q' in a valuation"
+    with pytest.raises(RewardMachineError) as raised:
+        machine.product_step(lambda u, s, a, s2: {"a"}, (0, "t"), 0, 1)
+    assert str(raised.value) == "state 't' has no transition for {a}"
+    assert repr(machine) == "RewardMachine(2 states, 1 propositions, 1 transitions, episodic)"
+    assert machine != 3 and machine.__eq__(3) is NotImplemented
+    again = RewardMachine(
+        states=["s", "t"], propositions=["a"], initial="s", transitions=[T("s", "s", sympy.true)]
+    )
+    assert machine == again and hash(machine) == hash(again)
 
 
 def test_immutable(running: RewardMachine) -> None:
