@@ -16,16 +16,22 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from rl.deep_agents import LEARNERS, DeepAgent, DeepConfig
-from rl.domains import office
-from rl.domains.grid import OneHotCell, cell_of
-from rl.domains.model import greedy_steps, optimal_q
-from rl.wrapper import RewardMachineEnv
+# One run per core: a multithreaded BLAS would take the other cores' time (and the
+# seconds per run would depend on what else runs).
+for _variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
+
+from rl.deep_agents import LEARNERS, DeepAgent, DeepConfig  # noqa: E402
+from rl.domains import office  # noqa: E402
+from rl.domains.grid import OneHotCell, cell_of  # noqa: E402
+from rl.domains.model import greedy_steps, optimal_q  # noqa: E402
+from rl.wrapper import RewardMachineEnv  # noqa: E402
 
 
 def environment(task: str, horizon: int, crm: bool, observation: str) -> RewardMachineEnv:
