@@ -1,18 +1,24 @@
+import itertools
+
 import pytest
 from hypothesis import given, settings
 
 from automata import (
     Buchi,
+    CoBuchi,
     DeterministicOmegaAutomaton,
     EmersonLei,
     HOAError,
+    Muller,
     NondeterministicOmegaAutomaton,
     Parity,
     Rabin,
+    Streett,
     parse_lasso,
     read_hoa,
     write_hoa,
 )
+from automata.acceptance import FALSE, TRUE
 from tests.strategies import deterministic_automata, nondeterministic_buchi
 
 
@@ -154,6 +160,19 @@ def test_written_hoa_text_for_each_condition_kind() -> None:
             "Acceptance: 3 Fin(2) & (Inf(1) | (Fin(0)))\n",
             (" {1}", " {2}"),
         ),
+        (CoBuchi({"a"}), "acc-name: co-Buchi\nAcceptance: 1 Fin(0)\n", (" {0}", "")),
+        (Rabin([({"a"}, {"b"}), ({"b"}, {"a"})]),
+         "acc-name: Rabin 2\nAcceptance: 4 (Fin(0)&Inf(1)) | (Fin(2)&Inf(3))\n",
+         (" {0 3}", " {1 2}")),
+        (Streett([({"a"}, {"b"}), ({"b"}, {"a"})]),
+         "acc-name: Streett 2\nAcceptance: 4 (Fin(0)|Inf(1)) & (Fin(2)|Inf(3))\n",
+         (" {0 3}", " {1 2}")),
+        # the table's sets in the order of their marks: {a, b} is [0, 1], {b} is [1]
+        (Muller([{"b"}, {"a", "b"}]),
+         "omega-rm-acceptance: Muller\nAcceptance: 2 (Inf(0) & Inf(1)) | (Fin(0) & Inf(1))\n",
+         (" {0}", " {1}")),
+        (EmersonLei(TRUE), "Acceptance: 0 t\n", ("", "")),
+        (EmersonLei(FALSE), "Acceptance: 0 f\n", ("", "")),
     ]  # fmt: skip
     for condition, acceptance, (mark_a, mark_b) in cases:
         assert text(condition) == head + acceptance + props + body.format(mark_a, mark_b)
@@ -179,8 +198,8 @@ def test_alphabets_other_than_a_power_set_are_coded_in_binary() -> None:
     assert 'AP: 0\nomega-rm-alphabet: "z"\n' in text and "[t] 0\n" in text
     assert read_hoa(text) == one_letter
     with pytest.raises(HOAError) as raised:
-        write_hoa(some_sets, propositions=["x"])
-    assert str(raised.value) == "symbol {x,y} is not a set of the propositions given (x)"
+        write_hoa(some_sets, propositions=["x", "z"])
+    assert str(raised.value) == "symbol {x,y} is not a set of the propositions given (x, z)"
 
 
 @pytest.mark.parametrize(
@@ -192,6 +211,15 @@ def test_alphabets_other_than_a_power_set_are_coded_in_binary() -> None:
         "acc-name: parity min even 1\nAcceptance: 1 Inf(0)\n",  # state 1 has no priority
         "acc-name: Rabin 1\nAcceptance: 2 Inf(1) & Fin(0)\n",  # not the canonical order
         "acc-name: Streett 2\nAcceptance: 2 Fin(0) | Inf(1)\n",  # promises four sets
+        "acc-name: Streett 1\nAcceptance: 2 Fin(1) | Inf(0)\n",  # the pair the other way
+        "acc-name: Rabin 1\nAcceptance: 2 Fin(1) & Inf(0)\n",
+        "acc-name: Buchi\nAcceptance: 1 Fin(0)\n",
+        "acc-name: co-Buchi\nAcceptance: 1 Inf(0)\n",
+        "acc-name: Streett\nAcceptance: 2 Fin(0) | Inf(1)\n",  # no number of pairs
+        "acc-name: pairs 1\nAcceptance: 2 Fin(0) | Inf(1)\n",  # a name it does not know
+        "acc-name: parity min even\nAcceptance: 1 Inf(0)\n",  # no number of priorities
+        "acc-name: parity min evn 2\nAcceptance: 2 Fin(0) & Inf(1)\n",  # min odd's formula
+        "acc-name: parity min even x\nAcceptance: 1 Inf(0)\n",
     ],
 )
 def test_an_acc_name_its_formula_does_not_match_is_read_by_the_formula(acceptance: str) -> None:
@@ -212,3 +240,99 @@ def test_hoa_without_an_ap_header_reads_one_letter() -> None:
     )
     assert automaton.alphabet == {frozenset()}
     assert automaton.find_accepted() is not None
+
+
+def test_names_with_quotes_and_backslashes_and_mixed_types_are_written_and_read() -> None:
+    """State names are quoted with escapes; states and symbols of mixed types are ordered
+    by one total order (a plain sort would fail on them)."""
+    automaton = NondeterministicOmegaAutomaton(
+        states={0, 'say "hi"', "back\\slash"},
+        alphabet={1, "x", (2, "y")},
+        transitions={0: {1: {'say "hi"', "back\\slash"}, "x": {0}}, 'say "hi"': {(2, "y"): {0}}},
+        initial={0, 'say "hi"'},
+        condition=Buchi({0}),
+    )
+    text = write_hoa(automaton)
+    assert 'State: 1 "back\\\\slash"\nState: 2 "say \\"hi\\""\n' in text
+    assert "Start: 0\nStart: 2\n" in text
+    assert 'omega-rm-alphabet: "1" "x" "(2, \'y\')"' in text
+    again = read_hoa(text)
+    assert again.states == {"0", 'say "hi"', "back\\slash"}
+    assert again.alphabet == {"1", "x", "(2, 'y')"}
+    assert again.transitions["0"]["1"] == {'say "hi"', "back\\slash"}
+
+
+def test_three_or_more_symbols_get_distinct_binary_codes() -> None:
+    letters = ["a", "b", "c", "d", "e"]
+    automaton = DeterministicOmegaAutomaton(
+        states={"q", "r"},
+        alphabet=letters,
+        transitions={"q": {x: ("r" if x == "c" else "q") for x in letters}, "r": {"e": "q"}},
+        initial="q",
+        condition=Buchi({"r"}),
+    )
+    text = write_hoa(automaton)
+    assert 'AP: 3 "s0" "s1" "s2"\n' in text
+    assert "[!0&!1&!2] 0\n[0&!1&!2] 0\n[!0&1&!2] 1\n[0&1&!2] 0\n[!0&!1&2] 0\n" in text
+    assert read_hoa(text) == automaton
+
+
+def test_the_power_set_of_three_propositions_is_written_as_three_propositions() -> None:
+    props = ["a", "b", "c"]
+    valuations = [
+        frozenset(p for p, bit in zip(props, bits, strict=True) if bit)
+        for bits in itertools.product((False, True), repeat=3)
+    ]
+    automaton = DeterministicOmegaAutomaton(
+        states={"q"}, alphabet=valuations, transitions={"q": {v: "q" for v in valuations}},
+        initial="q", condition=Buchi({"q"}),
+    )  # fmt: skip
+    text = write_hoa(automaton)
+    assert 'AP: 3 "a" "b" "c"\n' in text and "omega-rm-alphabet" not in text
+    assert read_hoa(text) == automaton
+    six = DeterministicOmegaAutomaton(
+        states={"q"}, alphabet=valuations[:6], transitions={"q": {v: "q" for v in valuations[:6]}},
+        initial="q", condition=Buchi({"q"}),
+    )  # fmt: skip
+    assert "omega-rm-alphabet" in write_hoa(six)
+
+
+def test_labels_read_disjunction_conjunction_negation_and_aliases() -> None:
+    """Each label is read as a Boolean formula over the propositions' indices."""
+    head = (
+        'HOA: v1\nStates: 2\nStart: 0\nAP: 2 "a" "b"\nAlias: @both 0 & 1\n'
+        "properties: deterministic\n"
+    )
+    body = (
+        "Acceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[!0 | 1] 1\n[0 & !1] 0\n"
+        "State: 1\n[@both | !(0 | 1)] 0\n[(0 | 1) & !@both] 1\n--END--\n"
+    )
+    automaton = read_hoa(head + body)
+    a, b, ab, none = frozenset({"a"}), frozenset({"b"}), frozenset({"a", "b"}), frozenset()
+    assert isinstance(automaton, DeterministicOmegaAutomaton)
+    step = automaton.step
+    assert [step(0, x) for x in (none, a, b, ab)] == [1, 0, 1, 1]
+    assert [step(1, x) for x in (none, a, b, ab)] == [0, 1, 1, 0]
+
+
+@pytest.mark.parametrize(
+    "condition",
+    [
+        Rabin([({"a"}, {"b"}), ({"b"}, {"a"})]),
+        Streett([({"a"}, {"b"}), ({"b"}, {"a"})]),
+        Streett([({"a"}, {"b"}), ({"b"}, set()), (set(), {"a"})]),
+        Muller([{"b"}, {"a", "b"}]),
+        CoBuchi({"a"}),
+    ],
+)
+def test_conditions_of_several_pairs_are_read_back_as_written(condition: object) -> None:
+    p, none = frozenset({"p"}), frozenset()
+    automaton = DeterministicOmegaAutomaton(
+        states={"a", "b"},
+        alphabet={p, none},
+        transitions={"a": {p: "b", none: "a"}, "b": {p: "a", none: "b"}},
+        initial="a",
+        condition=condition,  # type: ignore[arg-type]
+    )
+    again = read_hoa(write_hoa(automaton))
+    assert again == automaton and type(again.condition) is type(condition)

@@ -304,6 +304,17 @@ EXACT = [
     pytest.param(
         hoa(acc="Acceptance: 1 )\n"), "line 5: unexpected ')' in Acceptance", id="Acceptance junk"
     ),
+    pytest.param(
+        hoa(acc="Acceptance: 1 Inf 0 0)\n"), "line 5: malformed Inf(...)", id="Inf without ("
+    ),
+    pytest.param(
+        hoa(acc="Acceptance: 1 Inf(0 0\n"), "line 5: malformed Inf(...)", id="Inf without )"
+    ),
+    pytest.param(
+        hoa(acc="Acceptance: 1 Inf(0)\n&\n"),
+        "line 6: Acceptance ends too early",
+        id="Acceptance ends on a later line",
+    ),
 ]
 
 
