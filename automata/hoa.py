@@ -308,6 +308,7 @@ class _Edge:
 @dataclass
 class _Parsed:
     headers: list[tuple[str, list[_Token]]] = field(default_factory=list)
+    header_lines: list[int] = field(default_factory=list)
     states: dict[int, _StateDecl] = field(default_factory=dict)
     edges: list[_Edge] = field(default_factory=list)
 
@@ -332,7 +333,9 @@ def read_hoa(text: str) -> OmegaAutomaton:
     if not parsed.headers:
         raise HOAError("expected 'HOA: v1' before --BODY--", line=tokens[0].line)
     headers: dict[str, list[list[_Token]]] = {}
-    for key, values in parsed.headers:
+    for (key, values), line in zip(parsed.headers, parsed.header_lines, strict=True):
+        if not values and key in _NEEDS_VALUES:
+            raise HOAError(_NEEDS_VALUES[key], line=line)
         headers.setdefault(key, []).append(values)
     first = parsed.headers[0]
     if first[0] != "HOA" or [t.text for t in first[1]] != ["v1"]:
@@ -453,12 +456,20 @@ def read_hoa(text: str) -> OmegaAutomaton:
     )
 
 
+#: Headers that must have a value, and what to say when one has none.
+_NEEDS_VALUES = {
+    "States": "States: needs one number",
+    "Start": "Start: needs a state number",
+    "AP": "AP: needs a count",
+    "Acceptance": "Acceptance: needs a count of sets",
+}
+
+
 def _starts(headers: dict[str, list[list[_Token]]]) -> list[tuple[int, int]]:
     starts: list[tuple[int, int]] = []
     for values in headers.get("Start", []):
         if len(values) != 1 or values[0].kind != "int":
-            line = values[0].line if values else None
-            raise HOAError("Start: supports single states (no alternation)", line=line)
+            raise HOAError("Start: supports single states (no alternation)", line=values[0].line)
         starts.append((int(values[0].text), values[0].line))
     return starts
 
@@ -533,6 +544,7 @@ def _parse(tokens: list[_Token]) -> _Parsed:
         while j < len(tokens) and tokens[j].kind not in ("header", "marker"):
             j += 1
         parsed.headers.append((head.text[:-1], tokens[i + 1 : j]))
+        parsed.header_lines.append(head.line)
         i = j
     if i >= len(tokens) or tokens[i].text != "--BODY--":
         raise HOAError("missing --BODY--", line=tokens[-1].line)
@@ -613,7 +625,7 @@ def _single_int(
         return default
     values = headers[key][0]
     if len(values) != 1 or values[0].kind != "int":
-        raise HOAError(f"{key}: needs one number", line=values[0].line if values else None)
+        raise HOAError(f"{key}: needs one number", line=values[0].line)
     return int(values[0].text)
 
 
@@ -621,8 +633,8 @@ def _aps(headers: dict[str, list[list[_Token]]]) -> list[str]:
     if "AP" not in headers:
         return []
     values = headers["AP"][0]
-    if not values or values[0].kind != "int":
-        raise HOAError("AP: needs a count", line=values[0].line if values else None)
+    if values[0].kind != "int":
+        raise HOAError("AP: needs a count", line=values[0].line)
     names = [_unquote(t) for t in values[1:] if t.kind == "string"]
     if len(names) != int(values[0].text) or len(names) != len(values) - 1:
         raise HOAError(f"AP: announces {values[0].text} propositions", line=values[0].line)
@@ -737,8 +749,8 @@ def _acceptance_sets(headers: dict[str, list[list[_Token]]]) -> int:
     if "Acceptance" not in headers:
         raise HOAError("missing Acceptance: header")
     values = headers["Acceptance"][0]
-    if not values or values[0].kind != "int":
-        raise HOAError("Acceptance: needs a count of sets", line=values[0].line if values else None)
+    if values[0].kind != "int":
+        raise HOAError("Acceptance: needs a count of sets", line=values[0].line)
     return int(values[0].text)
 
 

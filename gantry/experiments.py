@@ -336,6 +336,14 @@ def run_training(
         progress.close()
         if board is not None:
             board.close()
+    if trainer.interrupted:
+        # not 0: a script's next step (gantry-eval, a sweep) must not take it for finished
+        print(
+            f"stopped after episode {trainer.episode}: {out} keeps its checkpoint; "
+            f"gantry-train --resume --out {out} continues it",
+            file=sys.stderr,
+        )
+        return 130
     if every:
         print(f"stopped after episode {trainer.episode}; application model and checkpoint in {out}")
     return 0

@@ -40,6 +40,7 @@ import itertools
 import json
 import math
 import os
+import signal
 import statistics
 import sys
 import time
@@ -317,6 +318,9 @@ def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) ->
                     argv = ["--resume", *budget, "--out", str(out)]
                     print(f"== resuming {out.name}", flush=True)
                 code = _code(train_main, argv)
+                if code == INTERRUPTED:  # stopped by a signal: its checkpoint resumes it
+                    seconds = time.monotonic() - started
+                    return {**result, "status": "interrupted", "seconds": seconds}
                 if code:
                     raise _Failed(f"gantry-train exited with {code}")
                 status["trained"] = True
@@ -337,6 +341,10 @@ def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) ->
         message = str(error) + (f": {detail}" if detail else "")
         result = {**result, "status": "failed", "error": message}
     return {**result, "seconds": time.monotonic() - started}
+
+
+#: gantry-train's exit status when a signal stopped it before its budget was spent.
+INTERRUPTED = 130
 
 
 class _Failed(RuntimeError):
@@ -363,22 +371,38 @@ class _Local:
         from concurrent.futures import ProcessPoolExecutor
 
         self.workers = workers
+        self.stopping = False
         context = multiprocessing.get_context("spawn")
         self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
     def run(
         self, jobs: list[tuple[dict[str, Any], str, dict[str, float]]]
     ) -> Iterator[dict[str, Any]]:
-        from concurrent.futures import as_completed
+        from concurrent.futures import FIRST_COMPLETED, Future, wait
 
-        futures = [self.pool.submit(run_point, *job) for job in jobs]
+        # one point per worker at a time: a point handed to the pool early could not be
+        # held back when the sweep is stopped
+        waiting = list(jobs)
+        running: set[Future[dict[str, Any]]] = set()
         try:
-            for future in as_completed(futures):
-                yield future.result()
+            while running or (waiting and not self.stopping):
+                while waiting and not self.stopping and len(running) < self.workers:
+                    running.add(self.pool.submit(run_point, *waiting.pop(0)))
+                done, running = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
         finally:
-            for future in futures:
-                future.cancel()
             self.pool.shutdown(wait=True, cancel_futures=True)
+
+    def stop(self, signum: int) -> None:
+        """Start no more points; the running ones stop after their episode with a
+        checkpoint (a terminal's Ctrl-C reaches the workers itself, SIGTERM is passed on)."""
+        import multiprocessing
+
+        self.stopping = True
+        if signum == signal.SIGTERM:
+            for child in multiprocessing.active_children():
+                os.kill(child.pid, signal.SIGTERM)  # type: ignore[arg-type]
 
 
 class _Ray:
@@ -395,19 +419,34 @@ class _Ray:
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         self.workers = int(ray.cluster_resources().get("CPU", 1))
         self.remote = ray.remote(num_cpus=1, max_retries=0)(run_point)
+        self.pending: list[Any] = []
+        self.stopping = False
 
     def run(
         self, jobs: list[tuple[dict[str, Any], str, dict[str, float]]]
     ) -> Iterator[dict[str, Any]]:
-        pending = [self.remote.remote(*job) for job in jobs]
+        self.pending = [self.remote.remote(*job) for job in jobs]
+        names = {ref: Path(job[1]).name for ref, job in zip(self.pending, jobs, strict=True)}
         try:
-            while pending:
-                ready, pending = self.ray.wait(pending, num_returns=1)
-                yield self.ray.get(ready[0])
+            while self.pending:
+                ready, self.pending = self.ray.wait(self.pending, num_returns=1)
+                try:
+                    result: dict[str, Any] = self.ray.get(ready[0])
+                except self.ray.exceptions.TaskCancelledError:
+                    # stopped: its checkpoint, if it had started, resumes it
+                    result = {"name": names[ready[0]], "status": "interrupted", "error": None}
+                    result["seconds"] = 0.0
+                yield result
         finally:
-            for ref in pending:
+            for ref in self.pending:
                 self.ray.cancel(ref, force=True)
             self.ray.shutdown()
+
+    def stop(self, signum: int) -> None:
+        """Cancel the points: a running one stops as on a second Ctrl-C, keeping its last
+        checkpoint."""
+        for ref in self.pending:
+            self.ray.cancel(ref)
 
 
 def ray_missing() -> str | None:
@@ -457,29 +496,48 @@ def run_sweep(
     started = time.monotonic()
     finished: list[dict[str, Any]] = []
     durations: list[float] = []
-    for result in runner.run(jobs):
-        finished.append(result)
-        if result["status"] != "skipped":
-            durations.append(result["seconds"])
-        left = len(jobs) - len(finished)
-        running = min(left, runner.workers)
-        eta = ""
-        if durations and left:
-            per = statistics.fmean(durations)
-            eta = f", about {_duration(per * math.ceil(left / runner.workers))} left"
-        note = f": {result['error']}" if result["error"] else ""
-        say(
-            f"[{len(finished)}/{len(jobs)} done, {running} running, {left - running} waiting"
-            f"{eta}] {result['name']} {result['status']}{note}"
-        )
-    failed = [r for r in finished if r["status"] == "failed"]
+
+    def stop(signum: int, frame: object) -> None:
+        again = runner.stopping
+        runner.stopping = True
+        runner.stop(signum)
+        if again:
+            raise KeyboardInterrupt
+        say("stopping: the running points save a checkpoint after their episode (again: abort)")
+
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        for result in runner.run(jobs):
+            finished.append(result)
+            if result["status"] in ("done", "failed"):
+                durations.append(result["seconds"])
+            left = len(jobs) - len(finished)
+            running = min(left, runner.workers)
+            eta = ""
+            if durations and left:
+                per = statistics.fmean(durations)
+                eta = f", about {_duration(per * math.ceil(left / runner.workers))} left"
+            note = f": {result['error']}" if result["error"] else ""
+            say(
+                f"[{len(finished)}/{len(jobs)} done, {running} running, {left - running} waiting"
+                f"{eta}] {result['name']} {result['status']}{note}"
+            )
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    failed = [r["name"] for r in finished if r["status"] == "failed"]
+    stopped = [r["name"] for r in finished if r["status"] == "interrupted"]
+    evaluated = sum(r["status"] in ("done", "skipped") for r in finished)
     say(
-        f"sweep done in {_duration(time.monotonic() - started)}: "
-        f"{len(finished) - len(failed)} of {len(jobs)} points evaluated"
-        + (f", {len(failed)} failed: " + ", ".join(r["name"] for r in failed) if failed else "")
+        f"sweep {'stopped' if runner.stopping else 'done'} in "
+        f"{_duration(time.monotonic() - started)}: {evaluated} of {len(jobs)} points evaluated"
+        + (f", {len(failed)} failed: " + ", ".join(failed) if failed else "")
+        + (f", {len(stopped)} stopped (rerun the sweep to resume them)" if stopped else "")
     )
     (out / "last_run.json").write_text(json.dumps(finished, indent=2))
-    return 1 if failed else 0
+    if failed:
+        return 1
+    return INTERRUPTED if runner.stopping else 0
 
 
 def _duration(seconds: float) -> str:

@@ -239,6 +239,7 @@ class Trainer:
         self.first_failure_episode: int | None = None
         self.first_fill_recorded = False
         self.stop_requested = False
+        self.interrupted = False  # stopped by a signal, not by its budget
         self._review_seeds = episode_seeds("review", config.review_episodes)
 
     # ------------------------------------------------------------------ the learner
@@ -548,7 +549,7 @@ class Trainer:
                 for s, handler in previous.items():
                     signal.signal(s, handler)
                 raise KeyboardInterrupt
-            self.stop_requested = True
+            self.stop_requested = self.interrupted = True
             print(
                 "\nstopping after this episode (Ctrl-C again to abort without saving)", flush=True
             )

@@ -289,8 +289,9 @@ def test_sigterm_stops_training_with_a_checkpoint(tmp_path: Path) -> None:
         time.sleep(0.1)
     process.send_signal(signal.SIGTERM)
     stdout, stderr = process.communicate(timeout=120)
-    assert process.returncode == 0, stderr
+    assert process.returncode == 130, stderr  # stopped before its budget: not finished
     assert "stopping after this episode" in stdout and "Traceback" not in stderr
+    assert "keeps its checkpoint; gantry-train --resume --out" in stderr
     episodes = len(metrics.read_text().splitlines())
     assert (out / "checkpoint.pt").exists() and episodes >= 2
     assert train_main(["--episodes", str(episodes + 1), "--out", str(out), "--resume"]) == 0

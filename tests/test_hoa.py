@@ -305,7 +305,7 @@ def test_labels_read_disjunction_conjunction_negation_and_aliases() -> None:
     )
     body = (
         "Acceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[!0 | 1] 1\n[0 & !1] 0\n"
-        "State: 1\n[@both | !(0 | 1)] 0\n[(0 | 1) & !@both] 1\n--END--\n"
+        "State: 1\n[@both | !(0 | 1)] 0\n[(0 | 1) & !@both] 1\n[f] 0\n--END--\n"
     )
     automaton = read_hoa(head + body)
     a, b, ab, none = frozenset({"a"}), frozenset({"b"}), frozenset({"a", "b"}), frozenset()
@@ -336,3 +336,24 @@ def test_conditions_of_several_pairs_are_read_back_as_written(condition: object)
     )
     again = read_hoa(write_hoa(automaton))
     assert again == automaton and type(again.condition) is type(condition)
+
+
+def test_state_labels_read_aliases_and_implicit_labels_count_in_binary() -> None:
+    text = (
+        'HOA: v1\nStates: 2\nStart: 0\nAP: 3 "a" "b" "c"\nAlias: @c 2\nAcceptance: 1 Inf(0)\n'
+        "properties: deterministic\n--BODY--\nState: [@c] 0 {0}\n1\n"
+        "State: 1\n0\n0\n0\n0\n1\n1\n1\n1\n--END--\n"
+    )
+    automaton = read_hoa(text)
+    assert isinstance(automaton, DeterministicOmegaAutomaton)
+    c, ab, abc = frozenset({"c"}), frozenset({"a", "b"}), frozenset({"a", "b", "c"})
+    assert automaton.step(0, c) == 1 and automaton.step(0, ab) is None
+    # implicit labels: edge k reads the valuation whose bits, proposition 0 first, are k
+    assert [automaton.step(1, x) for x in (frozenset(), ab, c, abc)] == [0, 0, 1, 1]
+
+
+def test_sixteen_propositions_are_read() -> None:
+    aps = "".join(f' "p{i}"' for i in range(16))
+    text = f"HOA: v1\nStates: 1\nStart: 0\nAP: 16{aps}\nAcceptance: 1 Inf(0)\n"
+    automaton = read_hoa(text + "--BODY--\nState: 0 {0}\n[0] 0\n--END--\n")
+    assert len(automaton.alphabet) == 2**16

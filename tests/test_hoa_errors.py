@@ -180,9 +180,7 @@ EXACT = [
         "line 3: Start: supports single states (no alternation)",
         id="Start alternation",
     ),
-    pytest.param(
-        hoa(start="Start:\n"), "Start: supports single states (no alternation)", id="Start empty"
-    ),
+    pytest.param(hoa(start="Start:\n"), "line 3: Start: needs a state number", id="Start empty"),
     pytest.param(
         hoa(body="--BODY--\nState: 0 {1}\n[t] 0\n--END--\n"),
         "line 7: state 0 has mark 1, but Acceptance declares 1 sets",
@@ -309,6 +307,60 @@ EXACT = [
     ),
     pytest.param(
         hoa(acc="Acceptance: 1 Inf(0 0\n"), "line 5: malformed Inf(...)", id="Inf without )"
+    ),
+    pytest.param(hoa(states="States:\n"), "line 2: States: needs one number", id="States empty"),
+    pytest.param(hoa(ap="AP:\n"), "line 4: AP: needs a count", id="AP empty"),
+    pytest.param(
+        hoa(acc="Acceptance:\n"), "line 5: Acceptance: needs a count of sets", id="Acceptance empty"
+    ),
+    # a value on a later line than the header: the error names the line of the first value
+    pytest.param(hoa(ap='AP:\n1 "p" "q"\n'), "line 5: AP: announces 1 propositions", id="AP lines"),
+    pytest.param(
+        hoa(start="Start:\n0\n& 1\n"),
+        "line 4: Start: supports single states (no alternation)",
+        id="Start lines",
+    ),
+    pytest.param(
+        hoa(ap='AP: 1 "p"\nomega-rm-alphabet:\n"a"\n"b" "c"\n'),
+        "line 6: omega-rm-alphabet: 3 symbols do not fit 1 propositions (2 valuations)",
+        id="alphabet lines",
+    ),
+    pytest.param(
+        hoa(ap='AP: 3 "p" "q" "r"\nomega-rm-alphabet:' + ' "x"' * 9 + "\n"),
+        "line 5: omega-rm-alphabet: 9 symbols do not fit 3 propositions (8 valuations)",
+        id="alphabet of 9",
+    ),
+    pytest.param(
+        "HOA: v1\nStates: 1\nStart: 0\nAP:\n17"
+        + "".join(f' "p{i}"' for i in range(17))
+        + "\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[t] 0\n--END--\n",
+        "line 5: AP: 17 atomic propositions; reading enumerates their 2^17 valuations, and at "
+        "most 16 propositions are supported",
+        id="17 propositions",
+    ),
+    pytest.param(
+        hoa(ap='AP: 3 "p" "q" "r"\n', body="--BODY--\nState: 0 {0}\n" + "0\n" * 6 + "--END--\n"),
+        "line 8: state 0 has 6 edges without labels; implicit labels need exactly 2^3 = 8, "
+        "one per valuation",
+        id="implicit labels of 3",
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0}\n[0] 0 {1}\n--END--\n"),
+        "line 8: an edge has mark 1, but Acceptance declares 1 sets",
+        id="edge mark",
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: [0 |] 0 {0}\n0\n--END--\n"),
+        "line 7: a label ends too early",
+        id="state label",
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0"), "line 7: unterminated acceptance set '{'", id="{ at end"
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0}\n[] 0\n--END--\n"),
+        "line 8: a label ends too early",
+        id="[]",
     ),
     pytest.param(
         hoa(acc="Acceptance: 1 Inf(0)\n&\n"),

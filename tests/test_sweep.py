@@ -192,3 +192,47 @@ def test_an_archive_keeps_the_finished_points_for_the_report_and_a_rerun(
     assert main([str(path), "--out", str(again), "--workers", "2"]) == 1
     runs = json.loads((again / "last_run.json").read_text())
     assert sorted(r["status"] for r in runs) == ["failed", "skipped"]
+
+
+def test_a_stopped_sweep_keeps_its_running_point_unfinished_and_resumes_it(
+    tmp_path: Path,
+) -> None:
+    """SIGTERM stops the running point after its episode with a checkpoint, starts no
+    other, and never takes the stopped point for finished; the next run resumes it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = write(tmp_path, TINY.replace("episodes = 2\n[grid]", "episodes = 40\n[grid]"))
+    out = tmp_path / "out"
+    sweep = Path(sys.executable).parent / "gantry-sweep"
+    process = subprocess.Popen(
+        [str(sweep), str(path), "--out", str(out), "--workers", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+    deadline = time.monotonic() + 180
+    metrics: list[Path] = []
+    while time.monotonic() < deadline and not any(
+        len(m.read_text().splitlines()) >= 2 for m in metrics
+    ):
+        time.sleep(0.1)
+        metrics = list(out.glob("*/metrics.jsonl"))
+    process.send_signal(signal.SIGTERM)
+    stdout, stderr = process.communicate(timeout=180)
+    assert process.returncode == 130, stdout + stderr
+    assert "Traceback" not in stderr
+    assert "interrupted" in stdout and "0 of 2 points evaluated, 1 stopped" in stdout
+    (point,) = [p for p in out.iterdir() if p.is_dir()]  # the other was never started
+    episodes = len((point / "metrics.jsonl").read_text().splitlines())
+    assert 2 <= episodes < 40
+    assert (point / "checkpoint.pt").exists() and not (point / "evaluation.json").exists()
+    assert main([str(path), "--out", str(out)]) == 0
+    assert "== resuming" in (point / "sweep.log").read_text()
+    assert len((point / "metrics.jsonl").read_text().splitlines()) == 40
+    runs = json.loads((out / "last_run.json").read_text())
+    assert sorted(r["status"] for r in runs) == ["done", "done"]
