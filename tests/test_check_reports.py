@@ -44,6 +44,16 @@ MACHINES: dict[str, str] = {
     "t -> t : true\n",
     "episodic-with-forwarding": HEADER + "terminal F\ns -> s : !a\ns -> F : a / 1\nF ~> s : true\n",
     "empty-language": CONTINUING + "s -> s : true\nt -> t : true\nE ~> s : true\n",
+    "forwarding-overlap": CONTINUING + "s -> t : a\nt -> s : a\ns -> s : !a\nt -> E : !a\n"
+    "E ~> s : a\nE ~> t : a | b\nE ~> s : !a & !b\n",
+    "forwarding-incomplete": CONTINUING + "s -> t : a\nt -> s : a\ns -> s : !a\nt -> E : !a\n"
+    "E ~> s : a\n",
+    # 𝓕 sets that leave out part of the only cycle: six states are named in full, seven
+    # are cut short
+    "six-of-eight": "propositions a\ninitial t0\naccept {t0, t1, t2, t3, t4, t5}\n"
+    + "".join(f"t{i} -> t{(i + 1) % 8} : true\n" for i in range(8)),
+    "seven-of-eight": "propositions a\ninitial t0\naccept {t0, t1, t2, t3, t4, t5, t6}\n"
+    + "".join(f"t{i} -> t{(i + 1) % 8} : true\n" for i in range(8)),
 }
 BUILTINS = ("running-example", "running-example-continuing", "running-example-episodic", "gantry")
 WORDS = {

@@ -17,7 +17,13 @@ from automata import (
     Streett,
     parse_lasso,
 )
-from automata.convert import muller_to_parity, rabin_chain_to_parity, to_muller
+from automata.acceptance import EmersonLei
+from automata.convert import (
+    muller_to_parity,
+    rabin_chain_to_parity,
+    streett_chain_to_parity,
+    to_muller,
+)
 from tests.strategies import (
     all_lassos,
     assert_emptiness_is_right,
@@ -250,3 +256,93 @@ def test_rename_states(automaton: DeterministicOmegaAutomaton, data: st.DataObje
     renamed = automaton.rename_states({q: f"r_{q}" for q in automaton.states})
     word = data.draw(lassos())
     assert renamed.accepts(word) == automaton.accepts(word)
+
+
+def test_automata_that_differ_in_one_part_are_not_equal() -> None:
+    base = dict(
+        states={"p", "q"},
+        alphabet={"a", "b"},
+        transitions={"p": {"a": "q", "b": "p"}, "q": {"a": "p", "b": "q"}},
+        initial="p",
+        condition=Buchi({"q"}),
+    )
+    automaton = DeterministicOmegaAutomaton(**base)  # type: ignore[arg-type]
+    changes: list[dict[str, object]] = [
+        {"states": {"p", "q", "r"}},
+        {"alphabet": {"a", "b", "c"}},
+        {"initial": "q"},
+        {"condition": Buchi({"p"})},
+        {"transitions": {"p": {"a": "p", "b": "p"}, "q": {"a": "p", "b": "q"}}},
+    ]
+    for change in changes:
+        other = DeterministicOmegaAutomaton(**{**base, **change})  # type: ignore[arg-type]
+        assert automaton != other, change
+        assert automaton.to_nondeterministic() != other.to_nondeterministic(), change
+
+
+def test_the_complement_of_a_muller_automaton_accepts_what_it_rejects() -> None:
+    automaton = DeterministicOmegaAutomaton(
+        states={"p", "q"},
+        alphabet={"a", "b"},
+        transitions={"p": {"a": "q", "b": "p"}, "q": {"a": "p", "b": "q"}},
+        initial="p",
+        condition=Muller([{"p", "q"}]),
+    )
+    complement = automaton.complement()
+    for text in ["(a)^w", "(b)^w", "a (b)^w", "(a b)^w"]:
+        word = parse_lasso(text)
+        assert complement.accepts(word) != automaton.accepts(word), text
+
+
+def test_muller_to_parity_of_an_incomplete_automaton_and_its_state_limit() -> None:
+    automaton = DeterministicOmegaAutomaton(
+        states={"p", "q"},
+        alphabet={"a", "b"},
+        transitions={"p": {"a": "q", "b": "p"}, "q": {"a": "p"}},
+        initial="p",
+        condition=Muller([{"p", "q"}, {"p"}]),
+    )
+    parity = muller_to_parity(automaton)
+    for text in ["(a)^w", "(b)^w", "a (b)^w", "(a b)^w", "a b (a)^w"]:
+        assert parity.accepts(parse_lasso(text)) == automaton.accepts(parse_lasso(text)), text
+    assert muller_to_parity(automaton, max_states=len(parity.states)) == parity
+    with pytest.raises(ConversionError) as raised:
+        muller_to_parity(parity)  # type: ignore[arg-type]
+    assert str(raised.value) == "muller_to_parity needs a Muller automaton"
+
+
+def test_complete_rename_and_chain_conversions_name_their_problem() -> None:
+    partial = DeterministicOmegaAutomaton(
+        states={0, "a"},
+        alphabet={"x", "y"},
+        transitions={0: {"x": "a"}},  # no row at all for "a"
+        initial=0,
+        condition=Buchi({"a"}),
+    )
+    assert not partial.is_complete()
+    completed = partial.complete(sink="dead")
+    assert completed.states == {0, "a", "dead"} and completed.step("a", "y") == "dead"
+    with pytest.raises(InvalidStateError) as raised:
+        partial.complete(sink="a")
+    assert str(raised.value) == "sink state 'a' already exists"
+    with pytest.raises(InvalidStateError) as raised:
+        partial.rename_states({0: "zero"})
+    assert str(raised.value) == "rename_states: the mapping gives no name for state 'a'"
+    with pytest.raises(InvalidStateError) as raised:
+        partial.rename_states({0: "same", "a": "same"})
+    assert str(raised.value) == "state renaming must be injective"
+    states = frozenset({0, "a"})
+    with pytest.raises(ConversionError) as raised:
+        rabin_chain_to_parity(Rabin([({"a"}, {0}), (set(), {"a"})]), states)
+    assert str(raised.value) == "the Rabin pairs do not form a chain E1 ⊆ F1 ⊆ E2 ⊆ ..."
+    with pytest.raises(ConversionError) as raised:
+        streett_chain_to_parity(Streett([({0}, {"a"}), (set(), {0})]), states)
+    assert str(raised.value) == "the Streett pairs do not form a chain G1 ⊆ R1 ⊆ G2 ⊆ ..."
+
+
+def test_renaming_keeps_a_parity_order_and_a_muller_complement_table() -> None:
+    parity = Parity({"p": 1, "q": 2}, order="max", kind="odd").rename({"p": "P", "q": "Q"})
+    assert parity == Parity({"P": 1, "Q": 2}, order="max", kind="odd")
+    dual = Muller([{"p"}]).dual({"p", "q"}).rename({"p": "P", "q": "Q"})
+    assert isinstance(dual, EmersonLei)
+    assert dual.muller_complement == frozenset({frozenset({"P"})})

@@ -1,4 +1,5 @@
 import contextlib
+from pathlib import Path
 
 import pytest
 import sympy
@@ -54,6 +55,18 @@ def test_formula_syntax() -> None:
 
 # (text, expected message, line, column)
 BAD_INPUTS = [
+    (  # six tokens fit, all shown
+        "propositions a\ninitial s\ns -> s : \n",
+        "the text ends too early; expected '!' or '(' or 'else' or 'false' or 'true' or a name",
+        3,
+        10,
+    ),
+    (  # more than six: the first six and "..."
+        "propositions a\ninitial s\n3\n",
+        "unexpected '3'; expected ',' or '->' or ':' or '}' or '~>' or a name or ...",
+        3,
+        1,
+    ),
     (
         "states s\ninitial s\ns -> s : a &\n",
         "the text ends too early; expected '!' or '(' or 'false' or 'true' or a name",
@@ -233,3 +246,21 @@ def test_the_error_excerpt_is_the_line_the_parser_counts(separator: str) -> None
         parse(text + "s -> s : p & ) / 0\n")
     assert error.value.line == 5
     assert error.value.source_line == "s -> s : p & ) / 0"
+
+
+def test_an_unreadable_machine_file_is_an_error_with_its_path(tmp_path: Path) -> None:
+    from rewardmachines import DSLError, load
+
+    folder = tmp_path / "folder.rm"
+    folder.mkdir()
+    with pytest.raises(DSLError) as raised:
+        load(folder)
+    assert str(raised.value) == (
+        f"{folder}: cannot read the file (IsADirectoryError: [Errno 21] Is a directory: '{folder}')"
+    )
+    latin = tmp_path / "latin.rm"
+    latin.write_bytes("propositions caf\xe9\n".encode("latin-1"))
+    with pytest.raises(DSLError) as raised:
+        load(latin)
+    assert str(raised.value).startswith(f"{latin}: cannot read the file (UnicodeDecodeError: ")
+    assert raised.value.path == str(latin)

@@ -339,3 +339,44 @@ def test_a_valuation_that_breaks_assume_is_named_as_such() -> None:
     assert machine.delta("s", {"a"}) == ("s", 1.0)
     with pytest.raises(AssumeViolation, match=r"\{a,b\} breaks the machine's assume"):
         machine.delta("s", {"a", "b"})
+
+
+def test_product_step_reads_the_forwarding_valuation_at_the_terminal_state() -> None:
+    """σ⁺ = L(u_F, s, a, s'): the labelling is asked again, at the terminal state."""
+    machine = RewardMachine.from_string(
+        "propositions a, b\ninitial s\nterminal E\naccept {s, t}\n"
+        "s -> E : a / 2\ns -> s : !a\nt -> t : true\nE ~> t : b\nE ~> s : !b\n"
+    )
+    asked: list[tuple[object, ...]] = []
+
+    def labelling(u: object, s: object, a: object, s2: object) -> set[str]:
+        asked.append((u, s, a, s2))
+        return {"a"} if u == "s" else {"b"}
+
+    assert machine.product_step(labelling, ("x", "s"), "go", "y") == (("y", "t"), 2.0, True)
+    assert asked == [("s", "x", "go", "y"), ("E", "x", "go", "y")]
+    asked.clear()
+    assert machine.product_step(lambda u, s, a, s2: set(), ("x", "s"), "go", "y") == (
+        ("y", "s"),
+        0.0,
+        False,
+    )
+
+
+def test_outgoing_pictures_and_exports_of_a_named_machine() -> None:
+    machine = RewardMachine.from_string(
+        "propositions a, b\ninitial s\nstates s, t\ns -> t : (a & b) | (a & !b) / 1\n"
+        "s -> s : !a\nt -> t : true\n"
+    )
+    named = RewardMachine(
+        states=machine.states, propositions=machine.propositions, initial="s",
+        transitions=machine.transitions, name="two",
+    )  # fmt: skip
+    with pytest.raises(RewardMachineError) as raised:
+        machine.outgoing("q")
+    assert str(raised.value) == "outgoing: unknown state 'q'"
+    assert named.to_hoa().startswith('HOA: v1\nname: "two"\n')
+    assert repr(named).startswith("RewardMachine 'two'(")
+    assert machine.to_mealy().states == frozenset({"s", "t"})
+    assert machine.to_graphviz().source == machine.to_graphviz(full_labels=False).source
+    assert machine.to_graphviz().source != machine.to_graphviz(full_labels=True).source
