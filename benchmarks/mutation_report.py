@@ -27,6 +27,11 @@ def main() -> None:
         help="split each file's survivors into text (only strings changed: a message, a "
         "label, a key) and code",
     )
+    parser.add_argument(
+        "--diff",
+        action="store_true",
+        help="list the surviving mutants as a markdown table with the line each one changes",
+    )
     parser.add_argument("--mutants", default="mutants", help="mutmut's working folder")
     args = parser.parse_args()
     metas = sorted(Path(args.mutants).rglob("*.py.meta"))
@@ -62,14 +67,43 @@ def main() -> None:
             f"| {name} | {len(codes)} | {checked} | {counts['killed']} | {counts['survived']} "
             f"| {counts['no tests']} | {score} |{split}"
         )
-        survivors += mine
+        survivors += [(meta.with_suffix(""), key) for key in mine]
     if args.survivors:
         print()
-        for key in survivors:
+        for _, key in survivors:
             print(key)
+    if args.diff:
+        print("\n| mutant | original | mutant |\n|---|---|---|")
+        for mutated_file, key in survivors:
+            before, after = _change(mutated_file, key)
+            print(f"| `{key.split('.', 1)[1]}` | `{before}` | `{after}` |")
 
 
 _FUNCTIONS: dict[Path, dict[str, ast.AST]] = {}
+
+
+def _change(mutated_file: Path, key: str) -> tuple[str, str]:
+    """The first line the mutant changes, as it was and as it is (``|`` escaped)."""
+    import difflib
+
+    _kind(mutated_file, key)  # parses the file once
+    text = mutated_file.read_text(encoding="utf-8")
+    functions = _FUNCTIONS[mutated_file]
+    name = key.rsplit(".", 1)[-1]
+    original = functions.get(name.rsplit("__mutmut_", 1)[0] + "__mutmut_orig")
+    mutant = functions.get(name)
+    if original is None or mutant is None:
+        return "?", "?"
+    old = (ast.get_source_segment(text, original) or "").splitlines()[1:]
+    new = (ast.get_source_segment(text, mutant) or "").splitlines()[1:]
+    removed = [line.strip() for line in difflib.ndiff(old, new) if line.startswith("- ")]
+    added = [line.strip() for line in difflib.ndiff(old, new) if line.startswith("+ ")]
+
+    def cell(lines: list[str]) -> str:
+        joined = " ".join(x[2:].strip() for x in lines) or "(removed)"
+        return joined.replace("|", "\\|").replace("`", "'")[:150]
+
+    return cell(removed), cell(added)
 
 
 def _kind(mutated_file: Path, key: str) -> str:

@@ -248,7 +248,10 @@ def test_names_with_quotes_and_backslashes_and_mixed_types_are_written_and_read(
     automaton = NondeterministicOmegaAutomaton(
         states={0, 'say "hi"', "back\\slash"},
         alphabet={1, "x", (2, "y")},
-        transitions={0: {1: {'say "hi"', "back\\slash"}, "x": {0}}, 'say "hi"': {(2, "y"): {0}}},
+        transitions={
+            0: {1: {'say "hi"', "back\\slash"}, "x": {0, 'say "hi"'}},
+            'say "hi"': {(2, "y"): {0}},
+        },
         initial={0, 'say "hi"'},
         condition=Buchi({0}),
     )
