@@ -48,6 +48,9 @@ MACHINES: dict[str, str] = {
     "E ~> s : a\nE ~> t : a | b\nE ~> s : !a & !b\n",
     "forwarding-incomplete": CONTINUING + "s -> t : a\nt -> s : a\ns -> s : !a\nt -> E : !a\n"
     "E ~> s : a\n",
+    # a guard no valuation satisfies, before the transitions that make the cycle
+    "unsatisfiable-guard": "propositions a\ninitial s\nterminal E\naccept {s, t}\n"
+    "s -> E : a & !a\ns -> t : a\nt -> s : true\ns -> s : !a\nE ~> s : true\n",
     # 𝓕 sets that leave out part of the only cycle: six states are named in full, seven
     # are cut short
     "six-of-eight": "propositions a\ninitial t0\naccept {t0, t1, t2, t3, t4, t5}\n"
