@@ -92,10 +92,10 @@ def _change(mutated_file: Path, key: str) -> tuple[str, str]:
     name = key.rsplit(".", 1)[-1]
     original = functions.get(name.rsplit("__mutmut_", 1)[0] + "__mutmut_orig")
     mutant = functions.get(name)
-    if original is None or mutant is None:
+    if not isinstance(original, ast.FunctionDef) or mutant is None:
         return "?", "?"
-    old = (ast.get_source_segment(text, original) or "").splitlines()[1:]
-    new = (ast.get_source_segment(text, mutant) or "").splitlines()[1:]
+    old = (ast.get_source_segment(text, original) or "").splitlines()
+    new = (ast.get_source_segment(text, mutant) or "").replace(name, original.name).splitlines()
     removed = [line.strip() for line in difflib.ndiff(old, new) if line.startswith("- ")]
     added = [line.strip() for line in difflib.ndiff(old, new) if line.startswith("+ ")]
 

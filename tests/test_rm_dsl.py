@@ -264,3 +264,12 @@ def test_an_unreadable_machine_file_is_an_error_with_its_path(tmp_path: Path) ->
         load(latin)
     assert str(raised.value).startswith(f"{latin}: cannot read the file (UnicodeDecodeError: ")
     assert raised.value.path == str(latin)
+
+
+def test_a_formula_without_a_path_is_placed_in_string() -> None:
+    from rewardmachines import DSLError
+    from rewardmachines.dsl import parse_formula
+
+    with pytest.raises(DSLError) as raised:
+        parse_formula("a &")
+    assert str(raised.value).startswith("<string>:1:")
