@@ -51,6 +51,13 @@ MACHINES: dict[str, str] = {
     # a guard no valuation satisfies, before the transitions that make the cycle
     "unsatisfiable-guard": "propositions a\ninitial s\nterminal E\naccept {s, t}\n"
     "s -> E : a & !a\ns -> t : a\nt -> s : true\ns -> s : !a\nE ~> s : true\n",
+    "single-state-no-loop": "propositions a\ninitial s\naccept {s}\nstates s, t\n"
+    "s -> t : true\nt -> s : true\n",
+    "dead-end": "propositions a\ninitial s\nstates s, t\ns -> t : true\n",
+    # D has no δ_f (the δ_f check says so; completeness skips it and goes on to t)
+    "forwarding-missing": "propositions a, b\ninitial s\nterminal E, D\naccept {s}\n"
+    "states s, D, E, t\ns -> s : !a\ns -> E : a & b\ns -> D : a & !b\nt -> t : a\n"
+    "E ~> s : true\n",
     # 𝓕 sets that leave out part of the only cycle: six states are named in full, seven
     # are cut short
     "six-of-eight": "propositions a\ninitial t0\naccept {t0, t1, t2, t3, t4, t5}\n"
