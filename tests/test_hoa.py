@@ -360,3 +360,28 @@ def test_sixteen_propositions_are_read() -> None:
     text = f"HOA: v1\nStates: 1\nStart: 0\nAP: 16{aps}\nAcceptance: 1 Inf(0)\n"
     automaton = read_hoa(text + "--BODY--\nState: 0 {0}\n[0] 0\n--END--\n")
     assert len(automaton.alphabet) == 2**16
+
+
+def test_states_without_a_states_header_or_without_edges_are_read() -> None:
+    # no States: header: the states are those declared; state 1 has no edges
+    text = 'HOA: v1\nStart: 0\nAP: 1 "p"\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[t] 1\n'
+    automaton = read_hoa(text + "State: 1\n--END--\n")
+    assert automaton.states == {0, 1} and automaton.find_accepted() is None
+    # States: 2 and no State: 1 at all: state 1 has no marks and no edges
+    text = 'HOA: v1\nStates: 2\nStart: 0\nAP: 1 "p"\nAcceptance: 1 Inf(0)\n--BODY--\n'
+    automaton = read_hoa(text + "State: 0 {0}\n[0] 1\n[!0] 0\n--END--\n")
+    assert automaton.states == {0, 1} and automaton.find_accepted() is not None
+    # marks on edges, one of which leads to a state without edges
+    automaton = read_hoa(text + "State: 0\n[0] 1 {0}\n[!0] 0\n--END--\n")
+    assert automaton.find_accepted() is None and len(automaton.states) == 2
+
+
+def test_a_file_that_says_deterministic_but_has_a_choice_is_nondeterministic() -> None:
+    text = (
+        'HOA: v1\nStates: 2\nStart: 0\nAP: 1 "p"\nAcceptance: 1 Inf(0)\n'
+        "properties: deterministic\n--BODY--\nState: 0 {0}\n[0] 0\n[0] 1\n[!0] 0\n"
+        "State: 1\n[t] 1\n--END--\n"
+    )
+    automaton = read_hoa(text)
+    assert isinstance(automaton, NondeterministicOmegaAutomaton)
+    assert automaton.transitions[0][frozenset({"p"})] == {0, 1}

@@ -314,7 +314,7 @@ EXACT = [
         hoa(acc="Acceptance:\n"), "line 5: Acceptance: needs a count of sets", id="Acceptance empty"
     ),
     # a value on a later line than the header: the error names the line of the first value
-    pytest.param(hoa(ap='AP:\n1 "p" "q"\n'), "line 5: AP: announces 1 propositions", id="AP lines"),
+    pytest.param(hoa(ap='AP: 1\n"p" "q"\n'), "line 4: AP: announces 1 propositions", id="AP lines"),
     pytest.param(
         hoa(start="Start:\n0\n& 1\n"),
         "line 4: Start: supports single states (no alternation)",
@@ -331,10 +331,10 @@ EXACT = [
         id="alphabet of 9",
     ),
     pytest.param(
-        "HOA: v1\nStates: 1\nStart: 0\nAP:\n17"
+        "HOA: v1\nStates: 1\nStart: 0\nAP: 17\n"
         + "".join(f' "p{i}"' for i in range(17))
         + "\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[t] 0\n--END--\n",
-        "line 5: AP: 17 atomic propositions; reading enumerates their 2^17 valuations, and at "
+        "line 4: AP: 17 atomic propositions; reading enumerates their 2^17 valuations, and at "
         "most 16 propositions are supported",
         id="17 propositions",
     ),
@@ -361,6 +361,48 @@ EXACT = [
         hoa(body="--BODY--\nState: 0 {0}\n[] 0\n--END--\n"),
         "line 8: a label ends too early",
         id="[]",
+    ),
+    pytest.param(
+        hoa(acc="Acceptance: x\nInf(0)\n"),
+        "line 5: Acceptance: needs a count of sets",
+        id="Acceptance count, formula below",
+    ),
+    pytest.param(
+        "States:\n1\nHOA: v1\nStart: 0\nAP: 0\nAcceptance: 0 t\n"
+        "--BODY--\nState: 0\n[t] 0\n--END--\n",
+        "line 1: the first header must be 'HOA: v1'",
+        id="first header, value below",
+    ),
+    pytest.param("HOA: v1\nStart:\n0\n", "line 3: missing --BODY--", id="no body, last line"),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0}\n[0]\n0\n"),
+        "line 9: missing --END--",
+        id="no end, last line",
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0}\n[0] 0\nState: 0"),
+        "line 9: state 0 is defined twice",
+        id="state at the end",
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0}\n[0] 0\nState:"),
+        "line 9: State: needs a state number",
+        id="State: at the end",
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0}\n[0]"),
+        "line 8: an edge needs a target state number",
+        id="edge at the end",
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0}\n[0] 0\nname: 1\n--END--\n"),
+        "line 9: unexpected 'name:' in the body",
+        id="header in the body",
+    ),
+    pytest.param(
+        hoa(body="--BODY--\nState: 0 {0}\n[0] 1\n--END--\n"),
+        "line 8: state 1 is out of range (States: 1)",
+        id="one past the last state",
     ),
     pytest.param(
         hoa(acc="Acceptance: 1 Inf(0)\n&\n"),
