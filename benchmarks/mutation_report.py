@@ -80,6 +80,7 @@ def main() -> None:
 
 
 _FUNCTIONS: dict[Path, dict[str, ast.AST]] = {}
+_LINES: dict[Path, list[str]] = {}
 
 
 def _change(mutated_file: Path, key: str) -> tuple[str, str]:
@@ -87,15 +88,19 @@ def _change(mutated_file: Path, key: str) -> tuple[str, str]:
     import difflib
 
     _kind(mutated_file, key)  # parses the file once
-    text = mutated_file.read_text(encoding="utf-8")
+    if mutated_file not in _LINES:
+        _LINES[mutated_file] = mutated_file.read_text(encoding="utf-8").splitlines()
+    lines = _LINES[mutated_file]
     functions = _FUNCTIONS[mutated_file]
     name = key.rsplit(".", 1)[-1]
     original = functions.get(name.rsplit("__mutmut_", 1)[0] + "__mutmut_orig")
     mutant = functions.get(name)
-    if not isinstance(original, ast.FunctionDef) or mutant is None:
+    if not isinstance(original, ast.FunctionDef) or not isinstance(mutant, ast.FunctionDef):
         return "?", "?"
-    old = (ast.get_source_segment(text, original) or "").splitlines()
-    new = (ast.get_source_segment(text, mutant) or "").replace(name, original.name).splitlines()
+    old = lines[original.lineno - 1 : original.end_lineno]
+    new = [
+        line.replace(name, original.name) for line in lines[mutant.lineno - 1 : mutant.end_lineno]
+    ]
     removed = [line.strip() for line in difflib.ndiff(old, new) if line.startswith("- ")]
     added = [line.strip() for line in difflib.ndiff(old, new) if line.startswith("+ ")]
 

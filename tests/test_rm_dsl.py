@@ -273,3 +273,22 @@ def test_a_formula_without_a_path_is_placed_in_string() -> None:
     with pytest.raises(DSLError) as raised:
         parse_formula("a &")
     assert str(raised.value).startswith("<string>:1:")
+
+
+def test_printing_keeps_the_declared_order_quotes_names_and_writes_large_rewards_exactly() -> None:
+    source = (
+        'name "say \\"hi\\" \\\\ there"\npropositions a, b\nstates z, y, D, C, "initial"\n'
+        'initial z\nterminal D, C\naccept {y, z}\naccept {"initial", z}\nassume !(a & b)\n'
+        "z -> y : a / 1000000000000000\ny -> z : b / 0.5\nz -> z : !a\ny -> y : !b\n"
+        'z -> D : false\ny -> C : false\n"initial" -> "initial" : true\n'
+        'z -> "initial" : false\nD ~> z : true\nC ~> y : true\n'
+    )
+    machine = parse(source, path="m.rm")
+    assert machine.name == 'say "hi" \\ there'
+    printed = machine.to_dsl()
+    assert printed.split("\n\n")[0] == (
+        'name "say \\"hi\\" \\\\ there"\npropositions a, b\nstates z, y, D, C, "initial"\n'
+        'initial z\nterminal D, C\naccept {z, y}\naccept {z, "initial"}\nassume !(a & b)'
+    )
+    assert "z -> y : a / 1000000000000000.0\ny -> z : b / 0.5\n" in printed
+    assert parse(printed) == machine
