@@ -101,8 +101,9 @@ def _change(mutated_file: Path, key: str) -> tuple[str, str]:
     new = [
         line.replace(name, original.name) for line in lines[mutant.lineno - 1 : mutant.end_lineno]
     ]
-    removed = [line.strip() for line in difflib.ndiff(old, new) if line.startswith("- ")]
-    added = [line.strip() for line in difflib.ndiff(old, new) if line.startswith("+ ")]
+    changes = list(difflib.ndiff(old, new))
+    removed = [line.strip() for line in changes if line.startswith("- ")]
+    added = [line.strip() for line in changes if line.startswith("+ ")]
 
     def cell(lines: list[str]) -> str:
         joined = " ".join(x[2:].strip() for x in lines) or "(removed)"

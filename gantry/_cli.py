@@ -7,6 +7,9 @@ import signal
 import sys
 from collections.abc import Callable
 
+#: The exit status of a command stopped by Ctrl-C or SIGTERM before its work was done.
+INTERRUPTED = 130
+
 
 def run(main: Callable[[], int]) -> None:
     """Exit with ``main()``'s code; Ctrl-C is exit 130 with one line, and a reader that
@@ -16,7 +19,7 @@ def run(main: Callable[[], int]) -> None:
         sys.stdout.flush()
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)
-        code = 130
+        code = INTERRUPTED
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         code = 1

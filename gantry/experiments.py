@@ -18,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from gantry._cli import INTERRUPTED
 from gantry.cell import CellState, GantryCell
 from gantry.cellfile import cell_settings, run_cell
 from gantry.commands import APPROACHES, eval_parser, extra_missing, train_parser
@@ -331,7 +332,7 @@ def run_training(
             else "has no checkpoint yet (--resume starts it again)"
         )
         print(f"\naborted: {out} {kept}", file=sys.stderr)
-        return 130
+        return INTERRUPTED
     finally:
         progress.close()
         if board is not None:
@@ -343,7 +344,7 @@ def run_training(
             f"gantry-train --resume --out {out} continues it",
             file=sys.stderr,
         )
-        return 130
+        return INTERRUPTED
     if every:
         print(f"stopped after episode {trainer.episode}; application model and checkpoint in {out}")
     return 0

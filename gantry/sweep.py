@@ -50,6 +50,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from gantry._cli import INTERRUPTED
 from gantry.commands import APPROACHES, extra_missing
 from gantry.config import is_number
 
@@ -343,10 +344,6 @@ def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) ->
     return {**result, "seconds": time.monotonic() - started}
 
 
-#: gantry-train's exit status when a signal stopped it before its budget was spent.
-INTERRUPTED = 130
-
-
 class _Failed(RuntimeError):
     pass
 
@@ -434,8 +431,8 @@ class _Ray:
                     result: dict[str, Any] = self.ray.get(ready[0])
                 except self.ray.exceptions.TaskCancelledError:
                     # stopped: its checkpoint, if it had started, resumes it
-                    result = {"name": names[ready[0]], "status": "interrupted", "error": None}
-                    result["seconds"] = 0.0
+                    name = names[ready[0]]
+                    result = {"name": name, "status": "interrupted", "error": None, "seconds": 0.0}
                 yield result
         finally:
             for ref in self.pending:
@@ -445,6 +442,7 @@ class _Ray:
     def stop(self, signum: int) -> None:
         """Cancel the points: a running one stops as on a second Ctrl-C, keeping its last
         checkpoint."""
+        self.stopping = True
         for ref in self.pending:
             self.ray.cancel(ref)
 
@@ -499,7 +497,6 @@ def run_sweep(
 
     def stop(signum: int, frame: object) -> None:
         again = runner.stopping
-        runner.stopping = True
         runner.stop(signum)
         if again:
             raise KeyboardInterrupt

@@ -258,14 +258,18 @@ def test_rename_states(automaton: DeterministicOmegaAutomaton, data: st.DataObje
     assert renamed.accepts(word) == automaton.accepts(word)
 
 
+#: Two states, a swaps them, b stays: the parts of an automaton, to vary one at a time.
+TWO_STATES: dict[str, object] = dict(
+    states={"p", "q"},
+    alphabet={"a", "b"},
+    transitions={"p": {"a": "q", "b": "p"}, "q": {"a": "p", "b": "q"}},
+    initial="p",
+    condition=Buchi({"q"}),
+)
+
+
 def test_automata_that_differ_in_one_part_are_not_equal() -> None:
-    base = dict(
-        states={"p", "q"},
-        alphabet={"a", "b"},
-        transitions={"p": {"a": "q", "b": "p"}, "q": {"a": "p", "b": "q"}},
-        initial="p",
-        condition=Buchi({"q"}),
-    )
+    base = TWO_STATES
     automaton = DeterministicOmegaAutomaton(**base)  # type: ignore[arg-type]
     changes: list[dict[str, object]] = [
         {"states": {"p", "q", "r"}},
@@ -281,13 +285,7 @@ def test_automata_that_differ_in_one_part_are_not_equal() -> None:
 
 
 def test_the_complement_of_a_muller_automaton_accepts_what_it_rejects() -> None:
-    automaton = DeterministicOmegaAutomaton(
-        states={"p", "q"},
-        alphabet={"a", "b"},
-        transitions={"p": {"a": "q", "b": "p"}, "q": {"a": "p", "b": "q"}},
-        initial="p",
-        condition=Muller([{"p", "q"}]),
-    )
+    automaton = DeterministicOmegaAutomaton(**{**TWO_STATES, "condition": Muller([{"p", "q"}])})  # type: ignore[arg-type]
     complement = automaton.complement()
     for text in ["(a)^w", "(b)^w", "a (b)^w", "(a b)^w"]:
         word = parse_lasso(text)
