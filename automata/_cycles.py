@@ -140,9 +140,6 @@ class IntGraph:
     def __len__(self) -> int:
         return len(self.indptr) - 1
 
-    def successors(self, v: int) -> Ints:
-        return self.indices[self.indptr[v] : self.indptr[v + 1]]
-
     def mask(self, labels: StateSet, *, keep: bool = True) -> Mask:
         """The nodes whose labels are in ``labels`` (kept for the next call when
         ``keep``: the sets of a condition's pairs and atoms are asked for again)."""
@@ -280,9 +277,6 @@ class Components:
         met[self.comp[wanted]] = True
         return met & self.good
 
-    def sizes(self) -> Ints:
-        return np.bincount(self.comp, minlength=len(self.good)).astype(np.int64)
-
     def distinct_labels(self) -> Ints:
         """Per component number: how many different labels its nodes have."""
         pairs = np.unique(self.comp * len(self.part.graph.label_index) + self.part.label_ids())
@@ -347,7 +341,13 @@ def accepting_cycle(
     found: list[int] | None
     if isinstance(condition, Streett):
         found = _streett_cycle(top, condition)
-    elif isinstance(condition, EmersonLei) and condition.muller_complement is not None:
+    elif (
+        isinstance(condition, EmersonLei)
+        and condition.muller_complement is not None
+        # "none of the table's sets" is what the formula says only on inf-sets within
+        # the states it names (a Muller dual built without the automaton's states).
+        and top.present() <= condition.states()
+    ):
         found = _co_muller_cycle(top, condition.muller_complement)
     elif isinstance(condition, EmersonLei):
         found = _emerson_lei_cycle(top, None, _term(condition.expression))

@@ -520,9 +520,10 @@ class EmersonLei(Condition):
     """A condition given directly by an Emerson-Lei formula.
 
     ``muller_complement``, set by :meth:`Muller.dual`, records that the formula says
-    "the inf-set is none of these sets": the emptiness check then searches SCCs for a
-    set outside the table (polynomial in the table) instead of branching on the
-    formula's many Fin atoms. It does not take part in equality.
+    "the inf-set is none of these sets" (on inf-sets within the states the formula
+    names): the emptiness check then searches SCCs for a set outside the table
+    (polynomial in the table) instead of branching on the formula's many Fin atoms,
+    where the automaton's states are all named. It does not take part in equality.
     """
 
     expression: Formula

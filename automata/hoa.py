@@ -760,7 +760,9 @@ def _condition(
     states: list[State],
     n_sets: int,
 ) -> Condition:
-    formula_tokens = headers["Acceptance"][0][1:]
+    count, *formula_tokens = headers["Acceptance"][0]
+    if not formula_tokens:
+        raise HOAError("Acceptance: needs a formula after the count of sets", line=count.line)
     sets = [frozenset(q for q, m in marks_of.items() if i in m) for i in range(n_sets)]
     expression = _AcceptanceParser(formula_tokens, sets, frozenset(states)).parse()
     acc_name = [t.text for t in headers.get("acc-name", [[]])[0]]

@@ -46,6 +46,7 @@ import sys
 import time
 import tomllib
 import traceback
+from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -508,17 +509,7 @@ def run_sweep(
             finished.append(result)
             if result["status"] in ("done", "failed"):
                 durations.append(result["seconds"])
-            left = len(jobs) - len(finished)
-            running = min(left, runner.workers)
-            eta = ""
-            if durations and left:
-                per = statistics.fmean(durations)
-                eta = f", about {_duration(per * math.ceil(left / runner.workers))} left"
-            note = f": {result['error']}" if result["error"] else ""
-            say(
-                f"[{len(finished)}/{len(jobs)} done, {running} running, {left - running} waiting"
-                f"{eta}] {result['name']} {result['status']}{note}"
-            )
+            say(_progress(finished, len(jobs), runner.workers, runner.stopping, durations))
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
@@ -535,6 +526,32 @@ def run_sweep(
     if failed:
         return 1
     return INTERRUPTED if runner.stopping else 0
+
+
+def _progress(
+    finished: list[dict[str, Any]],
+    points: int,
+    workers: int,
+    stopping: bool,
+    durations: list[float],
+) -> str:
+    """One line on the point just reported: how many are evaluated, failed and stopped,
+    how many run and wait (or that the sweep is stopping), and the time left."""
+    counts = Counter(r["status"] for r in finished)
+    parts = [f"{counts['done'] + counts['skipped']}/{points} evaluated"]
+    parts += [f"{counts[s]} {s}" for s in ("failed", "interrupted") if counts[s]]
+    left = points - len(finished)
+    if stopping:
+        parts.append("stopping")
+    elif left:
+        running = min(left, workers)
+        parts.append(f"{running} running, {left - running} waiting")
+        if durations:
+            time_left = statistics.fmean(durations) * math.ceil(left / workers)
+            parts.append(f"about {_duration(time_left)} left")
+    last = finished[-1]
+    note = f": {last['error']}" if last["error"] else ""
+    return f"[{', '.join(parts)}] {last['name']} {last['status']}{note}"
 
 
 def _duration(seconds: float) -> str:

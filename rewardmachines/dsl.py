@@ -7,6 +7,7 @@ See docs/dsl.md for the language. ``parse`` inverts ``to_dsl``:
 from __future__ import annotations
 
 import functools
+import math
 import re
 from collections.abc import Callable, Iterable
 from importlib import resources
@@ -16,6 +17,7 @@ from typing import Any
 import sympy
 from lark import Lark, Token, Transformer, Tree
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
+from lark.lexer import PatternStr
 
 from rewardmachines.errors import DSLError, RewardMachineError
 from rewardmachines.formulas import Guard, to_text
@@ -28,31 +30,12 @@ KEYWORDS = frozenset(
 )
 _PARSER: Lark | None = None
 
+#: How an error names the tokens it expected: a keyword or a symbol by its spelling in
+#: quotes (taken from the grammar), these by what they are.
 _TOKEN_NAMES = {
-    "ARROW": "'->'",
-    "FORWARD": "'~>'",
-    "EQUIV": "'<->'",
-    "NOT": "'!'",
-    "LBRACE": "'{'",
-    "RBRACE": "'}'",
-    "LPAR": "'('",
-    "RPAR": "')'",
-    "COLON": "':'",
-    "COMMA": "','",
-    "SLASH": "'/'",
-    "AMPERSAND": "'&'",
-    "VBAR": "'|'",
     "IDENT": "a name",
     "STRING": "a quoted name",
     "NUMBER": "a number",
-    "ELSE": "'else'",
-    "TRUE": "'true'",
-    "FALSE": "'false'",
-    "ASSUME": "'assume'",
-    "KW_NAME": "'name'",
-    "KW_PROPOSITIONS": "'propositions'",
-    "KW_STATES": "'states'",
-    "KW_INITIAL": "'initial'",
     "$END": "the end of the file",
 }
 
@@ -184,22 +167,35 @@ def _parse_tree(
     return tree, located
 
 
+@functools.cache
+def _spellings() -> dict[str, str]:
+    """The grammar's keywords and symbols by terminal name, each as the text spells it."""
+    return {
+        t.name: f"'{t.pattern.value}'"
+        for t in _parser().terminals
+        if isinstance(t.pattern, PatternStr)
+    }
+
+
+def _token_name(name: str) -> str:
+    return _TOKEN_NAMES.get(name) or _spellings().get(name) or name
+
+
 def _expected(names: Iterable[object]) -> str:
-    shown = sorted({_TOKEN_NAMES.get(str(n), str(n).lower()) for n in names})
+    shown = sorted({_token_name(str(n)) for n in names})
     if len(shown) > 6:
         shown = [*shown[:6], "..."]
     return " or ".join(shown)
 
 
 class _Builder:
-    def __init__(self, path: str, located: object) -> None:
-        self.path = path
-        self.located = located  # (message, line, column) -> DSLError
+    def __init__(
+        self, path: str, located: Callable[[str, int | None, int | None], DSLError]
+    ) -> None:
+        self.path, self.located = path, located
 
-    def error(self, message: str, token: Token | None) -> DSLError:
-        line = getattr(token, "line", None)
-        column = getattr(token, "column", None)
-        return self.located(message, line, column)  # type: ignore[operator, no-any-return]
+    def error(self, message: str, token: Token) -> DSLError:
+        return self.located(message, token.line, token.column)
 
     def build(self, tree: Tree[Token]) -> RewardMachine:
         name: str | None = None
@@ -253,14 +249,14 @@ class _Builder:
                 arrows.append((item, kind == "forwarding"))
 
         if initial is None:
-            raise self.located("missing 'initial' declaration", 1, 1)  # type: ignore[operator]
+            raise self.located("missing 'initial' declaration", 1, 1)
 
         # States and propositions: declared, or else in order of first use.
         state_uses: list[tuple[str, Token]] = [initial, *terminal]
         for group in accepting:
             state_uses.extend(group)
         for arrow, _ in arrows:
-            state_uses.extend(self.states(arrow)[:2])
+            state_uses.extend(self.states(arrow))  # its source and target
         states = declared_states if declared_states is not None else []
         for state, tok in state_uses:
             if state not in states:
@@ -286,7 +282,7 @@ class _Builder:
         transitions: list[Transition] = []
         has_else: set[tuple[str, bool]] = set()
         for arrow, forwarding in arrows:
-            (source, _), (target, _) = self.states(arrow)[:2]
+            (source, _), (target, _) = self.states(arrow)
             arrow_tok = arrow.children[1]
             assert isinstance(arrow_tok, Token)
             if forwarding and source not in terminal_names:
@@ -302,8 +298,9 @@ class _Builder:
                     arrow_tok,
                 )
             guard_node = arrow.children[3]
-            otherwise = isinstance(guard_node, Token) and guard_node.type == "ELSE"
-            if isinstance(guard_node, Token) and otherwise:
+            # 'else' is the one guard the parser leaves a token; the others are built
+            otherwise = isinstance(guard_node, Token)
+            if isinstance(guard_node, Token):
                 if (source, forwarding) in has_else:
                     raise self.error(
                         f"state {source!r} already has an 'else' transition", guard_node
@@ -316,7 +313,7 @@ class _Builder:
                 reward_tok = reward_node.children[0]
                 assert isinstance(reward_tok, Token)
                 reward = float(reward_tok)
-                if reward in (float("inf"), float("-inf")) or reward != reward:
+                if not math.isfinite(reward):
                     raise self.error(
                         f"reward {str(reward_tok)!r} is not a finite number", reward_tok
                     )
@@ -334,7 +331,7 @@ class _Builder:
                 initial=initial[0],
                 terminal=terminal_names,
                 accepting=[[s for s, _ in group] for group in accepting],
-                assume=sympy.And(*(a.expr for a in assumes)) if assumes else sympy.true,
+                assume=sympy.And(*(a.expr for a in assumes)),  # And() is true
                 transitions=transitions,
             )
         except RewardMachineError as error:
@@ -398,7 +395,7 @@ class _FormulaBuilder(Transformer[Token, Any]):
         return _Formula(sympy.false, [])
 
     def negation(self, children: list[Any]) -> _Formula:
-        inner = children[-1]
+        _, inner = children  # '!' and what it negates
         expr = inner.expr
         negated = _negated_symbol(expr.name) if isinstance(expr, sympy.Symbol) else sympy.Not(expr)
         return _Formula(negated, inner.props)
@@ -455,6 +452,7 @@ def to_dsl(machine: RewardMachine) -> str:
             raise RewardMachineError("a machine name cannot hold a line break")
         lines.append("name " + '"' + machine.name.replace("\\", "\\\\").replace('"', '\\"') + '"')
     if machine.propositions:
+        # the guards and the assumption use only these, so they are refused here or never
         lines.append(
             "propositions " + ", ".join(_write_proposition(p) for p in machine.propositions)
         )
@@ -473,11 +471,11 @@ def to_dsl(machine: RewardMachine) -> str:
             + "}"
         )
     if machine.assume is not sympy.true:
-        lines.append("assume " + to_text(machine.assume, _write_proposition))
+        lines.append("assume " + to_text(machine.assume))
     lines.append("")
     for t in machine.transitions:
         arrow = "~>" if t.forwarding else "->"
-        guard = "else" if t.otherwise else to_text(t.guard, _write_proposition)
+        guard = "else" if t.otherwise else to_text(t.guard)
         reward = _write_reward(t.reward)
         lines.append(f"{write_name(t.source)} {arrow} {write_name(t.target)} : {guard} / {reward}")
     return "\n".join(lines) + "\n"

@@ -127,3 +127,42 @@ def test_emerson_lei_condition() -> None:
     assert condition.accepts({"q0", "q1"})
     assert not condition.accepts({"q0"})
     assert condition.states() == {"q0", "q1"}
+
+
+@pytest.mark.parametrize("kind", [Rabin, Streett])
+def test_the_states_of_pairs_are_the_union_of_all_their_sets(kind: type[Rabin | Streett]) -> None:
+    condition = kind([({"a"}, {"b"}), ({"c"}, set()), (set(), {"a", "d"})])
+    assert condition.states() == {"a", "b", "c", "d"}
+    assert kind([]).states() == frozenset()
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (
+            ({"q0": 1}, {"order": "middle"}),
+            "parity order must be 'min' or 'max', not 'middle'",
+        ),
+        (({"q0": 1}, {"kind": "neither"}), "parity kind must be 'even' or 'odd', not 'neither'"),
+        (
+            ([("q0", 1)], {}),
+            "parity priorities must be a mapping from state to int, got list",
+        ),
+        (({"q0": -1}, {}), "state 'q0': priority must be a non-negative int, not -1"),
+        (({"q0": True}, {}), "state 'q0': priority must be a non-negative int, not True"),
+        (({"q0": 1.0}, {}), "state 'q0': priority must be a non-negative int, not 1.0"),
+    ],
+)
+def test_parity_constructor_messages(
+    arguments: tuple[object, dict[str, str]], message: str
+) -> None:
+    priorities, options = arguments
+    with pytest.raises(InvalidConditionError) as caught:
+        Parity(priorities, **options)  # type: ignore[arg-type]
+    assert str(caught.value) == message
+
+
+def test_priority_zero_is_allowed_and_kept() -> None:
+    condition = Parity({"q0": 0, "q1": 3}, order="max", kind="odd")
+    assert condition.priority_map() == {"q0": 0, "q1": 3}
+    assert (condition.order, condition.kind) == ("max", "odd")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from automata import Lasso
 from rewardmachines import RewardMachine, builtin, check, parse
 from rewardmachines.cli import _print_text, decide_word
 from rewardmachines.words import parse_valuation_word
@@ -111,6 +112,27 @@ def test_every_check_fails_somewhere_and_passes_somewhere() -> None:
     for check_name, statuses in seen.items():
         assert "pass" in statuses, check_name
         assert "fail" in statuses or check_name.startswith("forwarding"), (check_name, statuses)
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if n != "gantry"])
+def test_the_sat_backend_gives_the_same_verdicts(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Past the truth-table limit the checks solve their guards with SAT: the same
+    status for every check, and every witness it gives is one the machine accepts."""
+    import rewardmachines.formulas as formulas
+
+    tabulated = check(machine_of(name))
+    monkeypatch.setattr(formulas, "MAX_TRUTH_TABLE_PROPOSITIONS", 0)
+    machine = machine_of(name)
+    assert not machine.valuation_space().tabulated
+    solved = check(machine)
+    assert [(r.name, r.status) for r in solved.results] == [
+        (r.name, r.status) for r in tabulated.results
+    ]
+    witness = solved.result("language non-empty").witness
+    if isinstance(witness, Lasso):
+        assert machine.accepts(witness)
 
 
 if __name__ == "__main__" and "--write" in sys.argv:

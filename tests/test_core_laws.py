@@ -336,4 +336,6 @@ def test_a_latest_appearance_record_beyond_its_limit_is_refused_with_its_size() 
         complete.to_parity(max_states=100)
     with pytest.raises(ConversionError, match="past 100 states"):
         complete.to_rabin(max_states=100)
+    with pytest.raises(ConversionError, match="past 100 states"):
+        complete.to_streett(max_states=100)
     assert len(complete.to_parity().states) == 600

@@ -147,3 +147,43 @@ def test_witnesses_do_not_depend_on_how_the_automaton_was_built() -> None:
         condition=condition,
     )
     assert forward.find_accepted() == backward.find_accepted()
+
+
+# A centre "a" with a self-loop and a two-cycle to each of "b", "c" and "d": its cycles
+# see "a" and any set of the others.
+STAR = {
+    "a": {"x": "a", "b": "b", "c": "c", "d": "d"},
+    **{q: {s: "a" for s in "xbcd"} for q in "bcd"},
+}
+TABLE = [{"a"}, {"a", "b"}, {"a", "b", "c"}]
+
+
+def test_a_muller_complement_witness_is_outside_the_table_after_several_detours() -> None:
+    # The first short cycles see {a}, {a, b}, then {a, b, c}: all in the table, so the
+    # witness must keep growing (by what it has seen on all its detours) to {a, b, c, d}.
+    automaton = DeterministicOmegaAutomaton(
+        states=set("abcd"),
+        alphabet=set("xbcd"),
+        transitions=STAR,
+        initial="a",
+        condition=Muller(TABLE).dual(set("abcd")),
+    )
+    witness = automaton.find_accepted()
+    assert witness is not None
+    assert automaton.accepts(witness)
+    inf_set = automaton.run(witness)
+    assert inf_set is not None and set(inf_set.cycle) not in [set(s) for s in TABLE]
+
+
+def test_a_muller_dual_over_fewer_states_than_the_automaton_finds_an_accepted_witness() -> None:
+    # Built without the automaton's states, the dual's formula judges an inf-set by its
+    # states within the table's: "d" is free, and {a, b, c, d} is read as {a, b, c}.
+    condition = Muller(TABLE).dual()
+    automaton = DeterministicOmegaAutomaton(
+        states=set("abcd"), alphabet=set("xbcd"), transitions=STAR, initial="a", condition=condition
+    )
+    assert not condition.accepts(set("abcd"))
+    witness = automaton.find_accepted()
+    assert witness is not None
+    assert automaton.accepts(witness)
+    assert _oracle_nonempty(automaton)

@@ -313,6 +313,11 @@ EXACT = [
     pytest.param(
         hoa(acc="Acceptance:\n"), "line 5: Acceptance: needs a count of sets", id="Acceptance empty"
     ),
+    pytest.param(
+        hoa(acc="Acceptance: 1\n"),
+        "line 5: Acceptance: needs a formula after the count of sets",
+        id="Acceptance without formula",
+    ),
     # a value on a later line than the header: the error names the line of the first value
     pytest.param(hoa(ap='AP: 1\n"p" "q"\n'), "line 4: AP: announces 1 propositions", id="AP lines"),
     pytest.param(

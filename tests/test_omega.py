@@ -344,3 +344,78 @@ def test_renaming_keeps_a_parity_order_and_a_muller_complement_table() -> None:
     dual = Muller([{"p"}]).dual({"p", "q"}).rename({"p": "P", "q": "Q"})
     assert isinstance(dual, EmersonLei)
     assert dual.muller_complement == frozenset({frozenset({"P"})})
+
+
+def test_several_initial_states_make_an_automaton_nondeterministic() -> None:
+    one_successor_each = {"p": {"a": {"p"}}, "q": {"a": {"q"}}}
+    automaton = NondeterministicOmegaAutomaton(
+        states={"p", "q"},
+        alphabet={"a"},
+        transitions=one_successor_each,
+        initial={"p", "q"},
+        condition=Buchi({"p"}),
+    )
+    assert not automaton.is_deterministic()
+    single = NondeterministicOmegaAutomaton(
+        states={"p", "q"},
+        alphabet={"a"},
+        transitions=one_successor_each,
+        initial={"q"},
+        condition=Buchi({"p"}),
+    )
+    assert single.is_deterministic()
+    assert single.to_deterministic().initial == "q"
+
+
+def test_an_scc_past_the_enumeration_limit_is_refused_with_its_size() -> None:
+    ring = DeterministicOmegaAutomaton(
+        states=set(range(15)),
+        alphabet={"a"},
+        transitions={i: {"a": (i + 1) % 15} for i in range(15)},
+        initial=0,
+        condition=Buchi({0}),
+    )
+    with pytest.raises(ConversionError) as caught:
+        ring.realizable_inf_sets()
+    assert str(caught.value) == (
+        "an SCC of 15 states is too large to enumerate its sub-cycles (limit 14); "
+        "convert to parity instead"
+    )
+
+
+def test_a_state_without_a_row_makes_an_automaton_incomplete() -> None:
+    automaton = DeterministicOmegaAutomaton(
+        states={"p", "q"},
+        alphabet={"a"},
+        transitions={"p": {"a": "q"}},
+        initial="p",
+        condition=Buchi({"p"}),
+    )
+    assert not automaton.is_complete()
+    assert automaton.complete().is_complete()
+
+
+def test_automata_hash_by_their_parts_and_draw_themselves() -> None:
+    automaton = DeterministicOmegaAutomaton(**TWO_STATES)  # type: ignore[arg-type]
+    same = DeterministicOmegaAutomaton(**TWO_STATES)  # type: ignore[arg-type]
+    other = DeterministicOmegaAutomaton(**{**TWO_STATES, "initial": "q"})  # type: ignore[arg-type]
+    assert hash(automaton) == hash(same)
+    assert hash(automaton.to_nondeterministic()) == hash(same.to_nondeterministic())
+    assert hash(automaton) != hash(other)
+    assert hash(automaton.to_nondeterministic()) != hash(other.to_nondeterministic())
+    for drawn in (automaton, automaton.to_nondeterministic()):
+        source = drawn.to_graphviz().source
+        assert "q0 -> q1 [label=a]" in source and "q1 -> q1 [label=b]" in source
+        svg = drawn._repr_svg_()
+        assert svg is None or svg.lstrip().startswith(("<?xml", "<svg"))
+
+
+def test_inf_sets_of_states_of_mixed_types() -> None:
+    automaton = DeterministicOmegaAutomaton(
+        states={0, "x"},
+        alphabet={"a", "b"},
+        transitions={0: {"a": "x", "b": 0}, "x": {"a": 0, "b": 0}},
+        initial=0,
+        condition=Buchi({"x"}),
+    )
+    assert automaton.realizable_inf_sets() == {frozenset({0}), frozenset({0, "x"})}

@@ -67,6 +67,19 @@ BAD_INPUTS = [
         3,
         1,
     ),
+    (  # keywords are named as they are spelled, in quotes
+        "states s, t\ninitial s }\n",
+        "unexpected '}'; expected 'accept' or 'assume' or 'initial' or 'name' or "
+        "'propositions' or 'states' or ...",
+        2,
+        11,
+    ),
+    (
+        "propositions a, b\ninitial s\nassume !(a 3\n",
+        "unexpected '3'; expected '&' or ')' or '->' or '/' or '<->' or '|' or ...",
+        3,
+        12,
+    ),
     (
         "states s\ninitial s\ns -> s : a &\n",
         "the text ends too early; expected '!' or '(' or 'false' or 'true' or a name",
@@ -235,8 +248,12 @@ def test_deep_nesting_never_crashes(formula: str) -> None:
 
 def test_printer_refuses_unwritable_propositions() -> None:
     machine = RewardMachine(states=["s"], propositions=["has key"], initial="s", transitions=[])
-    with pytest.raises(RewardMachineError, match="'has key' cannot be written"):
+    with pytest.raises(RewardMachineError) as caught:
         to_dsl(machine)
+    assert str(caught.value) == (
+        "proposition 'has key' cannot be written in the language "
+        "(letters, digits and '_', optionally followed by '(args)'; no keywords)"
+    )
 
 
 @pytest.mark.parametrize("separator", ["\x0b", "\x0c", "\x1c", "\x85", "\u2028", "\u2029"])
@@ -292,3 +309,108 @@ def test_printing_keeps_the_declared_order_quotes_names_and_writes_large_rewards
     )
     assert "z -> y : a / 1000000000000000.0\ny -> z : b / 0.5\n" in printed
     assert parse(printed) == machine
+
+
+@pytest.mark.parametrize(
+    "formula",
+    [
+        "(" * 100 + "a" + ")" * 100,
+        "!" * 100 + "a",
+        "(" * 50 + "!" * 50 + "a" + ")" * 50,
+        # Closed parentheses and names end the nesting: many of them in a row are shallow.
+        "(a) & " * 200 + "a",
+        "!a & " * 200 + "!a",
+    ],
+)
+def test_nesting_up_to_the_limit_is_read(formula: str) -> None:
+    machine = parse("initial s\ns -> s : " + formula + "\n")
+    assert machine.transitions[0].guard in (sympy.Symbol("a"), sympy.Not(sympy.Symbol("a")))
+
+
+@pytest.mark.parametrize(
+    ("formula", "column"),
+    [
+        ("(" * 101 + "a" + ")" * 101, 110),
+        ("!" * 101 + "a", 110),
+        ("(" * 50 + "!" * 51 + "a" + ")" * 50, 110),
+        ("(a) & " * 150 + "(" * 101 + "a" + ")" * 101, 10 + 6 * 150 + 100),
+    ],
+)
+def test_one_level_past_the_limit_is_an_error_at_that_level(formula: str, column: int) -> None:
+    text = "initial s\n# (((( a comment is not nesting\ns -> s : " + formula + "\n"
+    with pytest.raises(DSLError) as caught:
+        parse(text)
+    error = caught.value
+    assert "nested too deeply (more than 100 levels" in error.message
+    assert (error.line, error.column) == (3, column)
+
+
+@pytest.mark.parametrize(
+    ("text", "message", "line", "column", "source"),
+    [
+        (
+            "initial s\r\ns -> t : a &\r\n",
+            "the text ends too early; expected '!' or '(' or 'false' or 'true' or a name",
+            2,
+            13,
+            "s -> t : a &",
+        ),
+        ("initial s\r\ns -> t : a & %\r\n", "unexpected character '%'", 2, 14, "s -> t : a & %"),
+        (
+            "initial s\r\n\r\ns -> s : " + "!" * 101 + "a\r\n",
+            "formula nested too deeply (more than 100 levels of parentheses and '!')",
+            3,
+            110,
+            "s -> s : " + "!" * 101 + "a",
+        ),
+    ],
+)
+def test_crlf_line_ends_are_not_part_of_the_error_excerpt(
+    text: str, message: str, line: int, column: int, source: str
+) -> None:
+    with pytest.raises(DSLError) as caught:
+        parse(text)
+    error = caught.value
+    assert (error.message, error.line, error.column, error.source_line) == (
+        message,
+        line,
+        column,
+        source,
+    )
+
+
+def test_printing_refuses_names_with_a_line_break() -> None:
+    named = RewardMachine(
+        name="two\nlines", states=["s"], propositions=[], initial="s", transitions=[]
+    )
+    with pytest.raises(RewardMachineError, match=r"^a machine name cannot hold a line break$"):
+        to_dsl(named)
+    state = RewardMachine(states=["s\nt"], propositions=[], initial="s\nt", transitions=[])
+    with pytest.raises(RewardMachineError, match=r"^state name 's\\nt' cannot hold a line break$"):
+        to_dsl(state)
+
+
+def test_every_keyword_and_symbol_is_named_by_its_spelling() -> None:
+    from lark.lexer import PatternStr
+
+    from rewardmachines.dsl import _expected, _parser
+
+    spelled = [t for t in _parser().terminals if isinstance(t.pattern, PatternStr)]
+    assert {"TERMINAL", "ACCEPT", "ARROW", "EQUIV"} <= {t.name for t in spelled}
+    for terminal in spelled:
+        assert _expected([terminal.name]) == f"'{terminal.pattern.value}'"
+    assert _expected(["IDENT", "STRING", "NUMBER", "$END"]) == (
+        "a name or a number or a quoted name or the end of the file"
+    )
+
+
+def test_printing_writes_whole_rewards_without_a_fraction() -> None:
+    text = "propositions a\ninitial s\n\ns -> s : a / 3\ns -> s : !a / -0.5\n"
+    assert to_dsl(parse(text)) == "propositions a\nstates s\ninitial s\n" + text.split("\n", 2)[2]
+
+
+def test_parse_places_its_errors_in_string_or_in_the_path_given() -> None:
+    with pytest.raises(DSLError, match=r"^<string>:2:13: the text ends too early"):
+        parse("initial s\ns -> s : a &\n")
+    with pytest.raises(DSLError, match=r"^cell\.rm:2:13: the text ends too early"):
+        parse("initial s\ns -> s : a &\n", path="cell.rm")

@@ -1,3 +1,6 @@
+import re
+from pathlib import Path
+
 import pytest
 import sympy
 from hypothesis import assume, given, settings
@@ -380,3 +383,98 @@ def test_outgoing_pictures_and_exports_of_a_named_machine() -> None:
     assert machine.to_mealy().states == frozenset({"s", "t"})
     assert machine.to_graphviz().source == machine.to_graphviz(full_labels=False).source
     assert machine.to_graphviz().source != machine.to_graphviz(full_labels=True).source
+
+
+def test_a_transition_labels_itself_with_its_guard_or_else() -> None:
+    machine = parse(
+        "propositions a, b\ninitial s\ns -> t : a & !b / 1\ns -> s : else\nt -> s : true\n"
+    )
+    labels = {(t.source, t.target): t.label() for t in machine.transitions}
+    assert labels == {("s", "t"): "a & !b", ("s", "s"): "else", ("t", "s"): "true"}
+
+
+def test_delta_and_forward_refuse_the_wrong_kind_of_state() -> None:
+    machine = builtin("running-example")
+    terminal = sorted(machine.terminal)[0]
+    other = next(u for u in machine.states if u not in machine.terminal)
+    with pytest.raises(RewardMachineError) as raised:
+        machine.delta(terminal, set())
+    assert str(raised.value) == (
+        f"δ_u is not defined on terminal state {terminal!r}; use forward()"
+    )
+    with pytest.raises(RewardMachineError) as raised:
+        machine.forward(other, set())
+    assert str(raised.value) == f"δ_f is only defined on terminal states, not {other!r}"
+    with pytest.raises(RewardMachineError, match=r"^delta: unknown state 'nowhere'$"):
+        machine.delta("nowhere", set())
+
+
+def test_hoa_export_stops_at_the_truth_table_limit(monkeypatch: pytest.MonkeyPatch) -> None:
+    import rewardmachines.machine as module
+
+    def machine(n: int) -> RewardMachine:
+        return RewardMachine(
+            states=["s"],
+            propositions=[f"p{i}" for i in range(n)],
+            initial="s",
+            transitions=[Transition("s", "s", sympy.true)],
+        )
+
+    with pytest.raises(RewardMachineError) as raised:
+        machine(17).to_hoa()
+    assert str(raised.value) == (
+        "HOA export enumerates up to 2^17 valuations; at most 16 propositions are supported"
+    )
+    # At the limit (a small one, so the table stays small) the export goes through.
+    monkeypatch.setattr(module, "MAX_TRUTH_TABLE_PROPOSITIONS", 3)
+    assert "AP: 3" in machine(3).to_hoa()
+    with pytest.raises(RewardMachineError, match=r"2\^4 valuations; at most 3 propositions"):
+        machine(4).to_hoa()
+
+
+def test_mealy_keeps_a_state_without_transitions() -> None:
+    machine = parse("propositions a\nstates s, idle\ninitial s\ns -> s : true / 1\n")
+    mealy = machine.to_mealy()
+    assert set(mealy.states) == {"s", "idle"}
+
+
+def test_from_string_places_its_errors_in_the_path_given() -> None:
+    with pytest.raises(RewardMachineError, match=r"^<string>:2:"):
+        RewardMachine.from_string("initial s\ns -> s : a &\n")
+    with pytest.raises(RewardMachineError, match=r"^cell\.rm:2:"):
+        RewardMachine.from_string("initial s\ns -> s : a &\n", path="cell.rm")
+
+
+def test_product_step_asks_the_labelling_again_only_when_it_enters_f() -> None:
+    machine = parse(
+        "propositions a\ninitial s\nterminal t\naccept {s}\n"
+        "s -> s : !a\ns -> t : a / 2\nt ~> s : true\n"
+    )
+    asked: list[str] = []
+
+    def labelling(u: str, s: object, a: object, s2: object) -> set[str]:
+        asked.append(u)
+        return {"a"} if s2 == "y" else set()
+
+    assert machine.product_step(labelling, ("x", "s"), "go", "x") == (("x", "s"), 0.0, False)
+    assert asked == ["s"]
+    assert machine.product_step(labelling, ("x", "s"), "go", "y") == (("y", "s"), 2.0, True)
+    assert asked == ["s", "s", "t"]
+
+
+def test_equal_machines_hash_equally_and_different_ones_spread() -> None:
+    texts = [f"propositions a\ninitial s\ns -> s : a / {r}\ns -> s : !a\n" for r in range(8)]
+    machines = [parse(t) for t in texts]
+    assert hash(parse(texts[0])) == hash(machines[0])
+    # all in one bucket would make sets and dicts of machines linear
+    assert len({hash(m) for m in machines}) > 1
+
+
+def test_from_file_reads_the_language_and_places_errors_in_the_file(tmp_path: Path) -> None:
+    good = tmp_path / "good.rm"
+    good.write_text("propositions a\ninitial s\ns -> s : a / 1\ns -> s : !a\n", encoding="utf-8")
+    assert RewardMachine.from_file(good) == parse(good.read_text(encoding="utf-8"))
+    bad = tmp_path / "bad.rm"
+    bad.write_text("initial s\ns -> s : a &\n", encoding="utf-8")
+    with pytest.raises(RewardMachineError, match=rf"^{re.escape(str(bad))}:2:13: "):
+        RewardMachine.from_file(bad)

@@ -236,3 +236,25 @@ def test_a_stopped_sweep_keeps_its_running_point_unfinished_and_resumes_it(
     assert len((point / "metrics.jsonl").read_text().splitlines()) == 40
     runs = json.loads((out / "last_run.json").read_text())
     assert sorted(r["status"] for r in runs) == ["done", "done"]
+
+
+def test_progress_counts_evaluated_failed_and_stopped_points_apart() -> None:
+    from gantry.sweep import _progress
+
+    def result(name: str, status: str, error: str | None = None) -> dict[str, object]:
+        return {"name": name, "status": status, "error": error, "seconds": 60.0}
+
+    finished = [result("a", "skipped"), result("b", "done")]
+    assert _progress(finished, 6, 2, False, [60.0]) == (
+        "[2/6 evaluated, 2 running, 2 waiting, about 2.0 min left] b done"
+    )
+    finished.append(result("c", "failed", "gantry-train exited with 2"))
+    assert _progress(finished, 6, 2, False, [60.0, 60.0]) == (
+        "[2/6 evaluated, 1 failed, 2 running, 1 waiting, about 2.0 min left] "
+        "c failed: gantry-train exited with 2"
+    )
+    finished.append(result("d", "interrupted"))
+    assert _progress(finished, 6, 2, True, [60.0, 60.0]) == (
+        "[2/6 evaluated, 1 failed, 1 interrupted, stopping] d interrupted"
+    )
+    assert _progress([result("e", "done")], 1, 2, False, [5.0]) == "[1/1 evaluated] e done"

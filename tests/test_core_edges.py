@@ -1,0 +1,123 @@
+"""Edge cases of the formal core (automata and reward machines) that the other test
+files leave out: boundaries, messages and rarely taken branches, each found by a
+surviving mutant of `make mutation` (docs/testing.md)."""
+
+from __future__ import annotations
+
+import pytest
+
+from automata import Buchi, DeterministicOmegaAutomaton, parse_lasso
+
+
+def test_a_one_state_automaton_with_a_self_loop_is_complete() -> None:
+    automaton = DeterministicOmegaAutomaton(
+        states={"p"},
+        alphabet={"a"},
+        transitions={"p": {"a": "p"}},
+        initial="p",
+        condition=Buchi({"p"}),
+    )
+    assert automaton.is_complete()
+    assert automaton.realizable_inf_sets() == {frozenset({"p"})}
+
+
+def test_the_dfa_of_an_incomplete_machine_keeps_every_letter_it_defines() -> None:
+    from rewardmachines import parse
+
+    one = parse("propositions a, b, c\ninitial s\ns -> s : a & b & c / 1\n").to_dfa()
+    assert list(one.transitions["s"]) == [frozenset({"a", "b", "c"})]
+    seven = parse("propositions a, b, c\ninitial s\ns -> s : !(a & b & c)\n").to_dfa()
+    assert len(seven.transitions["s"]) == 7
+
+
+def test_successors_of_mixed_types_and_missing_rows() -> None:
+    from automata import NondeterministicOmegaAutomaton
+
+    automaton = NondeterministicOmegaAutomaton(
+        states={0, "x"},
+        alphabet={"a", "b"},
+        transitions={0: {"a": {0, "x"}}},
+        initial={0},
+        condition=Buchi({0}),
+    )
+    witness = automaton.find_accepted()
+    assert witness is not None and automaton.accepts(witness)
+    assert str(witness) == "(a)^w"
+    assert automaton.realizable_inf_sets() == {frozenset({0})}
+    # "b" has no edge out of 0, and "x" has no row: both runs die
+    assert not automaton.accepts(parse_lasso("(a b)^w"))
+
+
+def test_formulas_print_as_they_read() -> None:
+    from automata import And, Fin, Inf, Or
+
+    assert repr(Inf({"b", "a"})) == "Inf({'a', 'b'})"
+    assert repr(Fin({2, 1})) == "Fin({1, 2})"
+    assert repr(And(())) == "t" and repr(Or(())) == "f"
+    nested = Or((And((Fin({"a"}), Inf({"b"}))), Inf({"c"}), And((Inf({"d"}),))))
+    assert repr(nested) == "(Fin({'a'}) & Inf({'b'})) | Inf({'c'}) | Inf({'d'})"
+    assert repr(And((Or((Inf({"a"}), Fin({"b"}))), Or((Inf({"c"}),))))) == (
+        "(Inf({'a'}) | Fin({'b'})) & Inf({'c'})"
+    )
+
+
+def test_a_parity_condition_tells_each_state_its_priority() -> None:
+    from automata import Parity
+
+    condition = Parity({"q0": 0, "q1": 3})
+    assert [condition.priority(q) for q in ("q0", "q1", "q2")] == [0, 3, None]
+
+
+def test_a_record_automaton_one_state_past_its_limit_is_refused() -> None:
+    from automata import ConversionError, Muller
+    from automata.convert import muller_to_parity
+
+    automaton = DeterministicOmegaAutomaton(
+        states={"p", "q"},
+        alphabet={"a", "b"},
+        transitions={"p": {"a": "q", "b": "p"}, "q": {"a": "p"}},
+        initial="p",
+        condition=Muller([{"p", "q"}, {"p"}]),
+    )
+    size = len(muller_to_parity(automaton).states)
+    assert len(muller_to_parity(automaton, max_states=size).states) == size
+    with pytest.raises(ConversionError, match=f"past {size - 1} states"):
+        muller_to_parity(automaton, max_states=size - 1)
+
+
+# A run that stays in the terminal state F (no δ_f matches "a") goes on out of F with
+# δ_f on the next letter: t, the only 𝓕 set, is reached only that way.
+STAYS_IN_F = (
+    "propositions a\ninitial s\nterminal F\naccept {t}\nstates s, F, t\n"
+    "s -> F : a\ns -> s : !a\nF ~> t : !a\nt -> t : true\n"
+)
+# Entering F on "a" always forwards to s (δ_f covers "a"), so no run stays in F and the
+# δ_f to u (on "!a & b") is never taken; δ_f is incomplete only on letters that never
+# enter F.
+NEVER_STAYS = (
+    "propositions a, b\ninitial s\nterminal F\naccept {u}\nstates s, F, u\n"
+    "s -> F : a\ns -> s : !a\nF ~> s : a\nF ~> u : !a & b\nu -> u : true\n"
+)
+
+
+@pytest.mark.parametrize("tabulated", [True, False])
+def test_runs_go_on_out_of_a_terminal_state_they_stay_in(
+    tabulated: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import rewardmachines.formulas as formulas
+    from automata import Lasso
+    from rewardmachines import check, parse
+
+    if not tabulated:
+        monkeypatch.setattr(formulas, "MAX_TRUTH_TABLE_PROPOSITIONS", 0)
+    machine = parse(STAYS_IN_F)
+    report = check(machine)
+    assert report.result("continuing: an 𝓕 set stays reachable").status == "pass"
+    witness = report.result("language non-empty").witness
+    assert isinstance(witness, Lasso) and machine.accepts(witness)
+    assert machine.run(witness.prefix + witness.cycle).states[-1] == "t"  # type: ignore[union-attr]
+
+    never = parse(NEVER_STAYS)
+    never_report = check(never)
+    assert never_report.result("language non-empty").status == "fail"
+    assert never_report.result("continuing: an 𝓕 set stays reachable").status == "fail"
