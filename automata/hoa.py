@@ -862,8 +862,8 @@ class _AcceptanceParser:
 
     def _atom(self) -> Formula:
         if self.i >= len(self.tokens):
-            line = self.tokens[-1].line if self.tokens else None
-            raise HOAError("Acceptance ends too early", line=line)
+            # never empty: a header without a formula is refused before it is parsed
+            raise HOAError("Acceptance ends too early", line=self.tokens[-1].line)
         tok = self.tokens[self.i]
         self.i += 1
         if tok.text == "t":

@@ -121,3 +121,46 @@ def test_runs_go_on_out_of_a_terminal_state_they_stay_in(
     never_report = check(never)
     assert never_report.result("language non-empty").status == "fail"
     assert never_report.result("continuing: an 𝓕 set stays reachable").status == "fail"
+
+
+def test_conditions_over_states_of_mixed_types_have_one_formula() -> None:
+    from automata import Muller
+
+    condition = Muller([{0, "x"}, {"x"}])
+    assert repr(condition.formula()) == (
+        "(Inf({'x'}) & Fin({0})) | (Inf({'x'}) & Inf({0}) & Fin({}))"
+    )
+
+
+def test_a_muller_formula_lists_its_sets_by_size_then_by_name() -> None:
+    from automata import Muller
+
+    names = ["e", "c", "a", "d", "b"]
+    formula = Muller([{q} for q in names] + [{"a", "b"}]).formula()
+    shown = [repr(part) for part in formula.args]  # type: ignore[attr-defined]
+    assert [s.split(")")[0] for s in shown] == [
+        "Inf({'a'}",
+        "Inf({'b'}",
+        "Inf({'c'}",
+        "Inf({'d'}",
+        "Inf({'e'}",
+        "Inf({'a'}",
+    ]
+    assert shown[-1].startswith("Inf({'a'}) & Inf({'b'}) & Fin(")
+
+
+def test_printing_lists_accepting_sets_in_the_order_of_their_states() -> None:
+    from rewardmachines import parse, to_dsl
+
+    names = ["s0", "s1", "s2", "s3", "s4"]
+    text = (
+        "states "
+        + ", ".join(names)
+        + "\ninitial s0\n"
+        + "".join(f"accept {{{q}}}\n" for q in reversed(names))
+        + "".join(f"{q} -> {q} : true\n" for q in names)
+    )
+    printed = to_dsl(parse(text))
+    assert [line for line in printed.splitlines() if line.startswith("accept")] == [
+        f"accept {{{q}}}" for q in names
+    ]
