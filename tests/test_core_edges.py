@@ -164,3 +164,92 @@ def test_printing_lists_accepting_sets_in_the_order_of_their_states() -> None:
     assert [line for line in printed.splitlines() if line.startswith("accept")] == [
         f"accept {{{q}}}" for q in names
     ]
+
+
+def test_a_parser_built_afresh_reads_machines_and_formulas(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import sympy
+
+    import rewardmachines.dsl as dsl
+
+    # the parser is built once per process; here it is built again in the test
+    monkeypatch.setattr(dsl, "_PARSER", None)
+    machine = dsl.parse("propositions a, b\ninitial s\ns -> t : a & !b / 2\nt -> s : else\n")
+    assert machine.delta("s", {"a"}) == ("t", 2.0)
+    assert dsl.parse_formula("a -> !(b | a)") == sympy.Implies(
+        sympy.Symbol("a"), sympy.Not(sympy.Or(sympy.Symbol("b"), sympy.Symbol("a")))
+    )
+    assert dsl._PARSER is not None
+
+
+@pytest.mark.parametrize(
+    ("formula", "column"),
+    [
+        # a formula that starts with its nesting: nothing before it resets the count
+        ("!" * 101 + "a", 101),
+        ("(" * 101 + "a" + ")" * 101, 101),
+        # closed parentheses give back one level each
+        ("(" * 50 + "(a) & " + "(" * 51 + "b" + ")" * 51 + ")" * 50, 107),
+    ],
+)
+def test_nesting_is_counted_from_the_first_character(formula: str, column: int) -> None:
+    from rewardmachines import DSLError, parse_formula
+
+    with pytest.raises(DSLError) as caught:
+        parse_formula(formula)
+    assert "nested too deeply" in caught.value.message
+    assert (caught.value.line, caught.value.column) == (1, column)
+
+
+def test_nesting_up_to_the_limit_from_the_first_character_is_read() -> None:
+    from rewardmachines import parse_formula
+
+    assert str(parse_formula("(" * 100 + "a" + ")" * 100 + " & !b")) == "a & ~b"
+
+
+def test_an_error_on_the_first_line_shows_that_line() -> None:
+    from rewardmachines import DSLError, parse
+
+    with pytest.raises(DSLError) as caught:
+        parse("initial s s\n")
+    assert (caught.value.line, caught.value.source_line) == (1, "initial s s")
+
+
+def test_steps_tell_where_they_came_from_what_they_read_and_what_they_passed() -> None:
+    from rewardmachines import RewardMachineError, parse
+    from rewardmachines.machine import Step
+
+    machine = parse(STAYS_IN_F)
+    a, none = frozenset({"a"}), frozenset()
+    assert machine.step("s", none) == Step("s", none, "s", 0.0, terminal=False)
+    assert machine.step("s", a) == Step("s", a, "F", 0.0, terminal=True, passed="F")
+    assert machine.step("s", a, none) == Step(
+        "s", a, "t", 0.0, terminal=True, passed="F", forwarded=True
+    )
+    # out of a terminal state the run is in, δ_f reads the letter and pays nothing
+    assert machine.advance("F", none) == Step("F", none, "t", 0.0, terminal=False)
+    assert machine.advance("F", a) is None
+    incomplete = parse("propositions a\ninitial s\ns -> s : a\n")
+    with pytest.raises(RewardMachineError) as caught:
+        incomplete.step("s", none)
+    assert str(caught.value) == "state 's' has no transition for {} (the machine is incomplete)"
+    with pytest.raises(RewardMachineError, match=r"^forward: unknown state 'G'$"):
+        machine.forward("G", none)
+
+
+def test_overlapping_guards_are_named_in_their_order() -> None:
+    from automata import NondeterminismError
+    from rewardmachines import AssumeViolation, parse
+
+    machine = parse("propositions a, b\ninitial s\ns -> s : a\ns -> s : b / 1\n")
+    with pytest.raises(NondeterminismError) as caught:
+        machine.step("s", {"a", "b"})
+    assert str(caught.value) == "state 's': guards 'a' and 'b' both hold for {a,b}"
+    assumed = parse("propositions a, b\ninitial s\nassume !(a & b)\ns -> s : a\ns -> s : b\n")
+    with pytest.raises(AssumeViolation) as violated:
+        assumed.step("s", {"a", "b"})
+    assert str(violated.value) == (
+        "state 's': the valuation {a,b} breaks the machine's assume (!(a & b)), under which "
+        "its guards are disjoint; 'a' and 'b' both hold"
+    )
