@@ -68,23 +68,6 @@ def test_a_parity_condition_tells_each_state_its_priority() -> None:
     assert [condition.priority(q) for q in ("q0", "q1", "q2")] == [0, 3, None]
 
 
-def test_a_record_automaton_one_state_past_its_limit_is_refused() -> None:
-    from automata import ConversionError, Muller
-    from automata.convert import muller_to_parity
-
-    automaton = DeterministicOmegaAutomaton(
-        states={"p", "q"},
-        alphabet={"a", "b"},
-        transitions={"p": {"a": "q", "b": "p"}, "q": {"a": "p"}},
-        initial="p",
-        condition=Muller([{"p", "q"}, {"p"}]),
-    )
-    size = len(muller_to_parity(automaton).states)
-    assert len(muller_to_parity(automaton, max_states=size).states) == size
-    with pytest.raises(ConversionError, match=f"past {size - 1} states"):
-        muller_to_parity(automaton, max_states=size - 1)
-
-
 # A run that stays in the terminal state F (no δ_f matches "a") goes on out of F with
 # δ_f on the next letter: t, the only 𝓕 set, is reached only that way.
 STAYS_IN_F = (

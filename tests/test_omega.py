@@ -304,6 +304,8 @@ def test_muller_to_parity_of_an_incomplete_automaton_and_its_state_limit() -> No
     for text in ["(a)^w", "(b)^w", "a (b)^w", "(a b)^w", "a b (a)^w"]:
         assert parity.accepts(parse_lasso(text)) == automaton.accepts(parse_lasso(text)), text
     assert muller_to_parity(automaton, max_states=len(parity.states)) == parity
+    with pytest.raises(ConversionError, match=f"past {len(parity.states) - 1} states"):
+        muller_to_parity(automaton, max_states=len(parity.states) - 1)
     with pytest.raises(ConversionError) as raised:
         muller_to_parity(parity)  # type: ignore[arg-type]
     assert str(raised.value) == "muller_to_parity needs a Muller automaton"
