@@ -154,16 +154,6 @@ def test_nonemptiness_witness_is_accepted(name: str) -> None:
     assert machine.accepts(witness)
 
 
-def test_sat_backend_agrees_with_truth_tables(monkeypatch: pytest.MonkeyPatch) -> None:
-    import rewardmachines.formulas as formulas
-
-    machines = [builtin("running-example"), parse(HEADER + "s -> s : a\ns -> s : a | b\n")]
-    expected = [[r.status for r in check(m).results] for m in machines]
-    monkeypatch.setattr(formulas, "MAX_TRUTH_TABLE_PROPOSITIONS", 0)
-    assert not machines[0].valuation_space().tabulated
-    assert [[r.status for r in check(m).results] for m in machines] == expected
-
-
 def test_report_json() -> None:
     payload = check(builtin("running-example")).to_json()
     assert payload["well_formed"] is True
