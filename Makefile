@@ -39,10 +39,10 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_train_step.py
 
 # Mutation testing of the formal core (not in CI): mutants of the files [tool.mutmut]
-# lists in pyproject.toml against the core's tests. About 6,000 mutants: 95 minutes on 2
-# cores checked 4,855 (the constructors' mutants come last and cost most), so a whole run
-# takes about 2.5 hours; a rerun checks only what is unchecked or changed, so a stopped
-# run goes on where it stopped (`make clean` starts afresh).
+# lists in pyproject.toml against the core's tests. About 6,000 mutants: 101 minutes on
+# 2 cores checked 5,221 (the constructors' and graph routines' mutants come last and cost
+# most), so a whole run takes over 2 hours; a rerun checks only what is unchecked or
+# changed, so a stopped run goes on where it stopped (`make clean` starts afresh).
 mutation: $(STAMP)
 	$(PY) -m pip install -q 'mutmut>=3.8,<4'
 	HYPOTHESIS_PROFILE=ci $(VENV)/bin/mutmut run --max-children 2 > mutation.log 2>&1 || true

@@ -33,6 +33,13 @@ def main() -> None:
         help="list the surviving mutants as a markdown table with the line each one changes",
     )
     parser.add_argument("--mutants", default="mutants", help="mutmut's working folder")
+    parser.add_argument(
+        "--rerun",
+        metavar="DIR",
+        help="the folder of a later `mutmut run NAMES` over the same code: its verdicts "
+        "replace those of --mutants for the mutants it checked (tests only added in "
+        "between, so a kill stays a kill)",
+    )
     args = parser.parse_args()
     metas = sorted(Path(args.mutants).rglob("*.py.meta"))
     if not metas:
@@ -40,9 +47,14 @@ def main() -> None:
     extra = " survived: text / code |" if args.kinds else ""
     print("| file | mutants | checked | killed | survived | no tests | score |" + extra)
     print("|---|---|---|---|---|---|---|" + ("---|" if args.kinds else ""))
-    survivors: list[str] = []
+    survivors: list[tuple[Path, str]] = []
     for meta in metas:
         codes = json.loads(meta.read_text())["exit_code_by_key"]
+        if args.rerun:
+            later = Path(args.rerun) / meta.relative_to(args.mutants)
+            if later.exists():
+                rerun = json.loads(later.read_text())["exit_code_by_key"]
+                codes.update({k: c for k, c in rerun.items() if k in codes and c is not None})
         counts = Counter(
             "killed"
             if c in KILLED
