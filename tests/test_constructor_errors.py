@@ -14,6 +14,7 @@ from automata import (
     EmersonLei,
     InvalidConditionError,
     InvalidStateError,
+    InvalidSymbolError,
     InvalidWordError,
     Mealy,
     Muller,
@@ -65,6 +66,29 @@ CASES: list[tuple[Callable[[], object], type[AutomatonError], str]] = [
     (lambda: det(states=[["q"]]), InvalidArgumentError, "hashable"),
     (lambda: nondet(initial="q"), InvalidArgumentError, "single state 'q'; pass"),
     (lambda: nondet(initial=0), InvalidArgumentError, "initial must be a collection"),
+    (lambda: nondet(states=5), InvalidArgumentError, "^states must be a collection, got 5"),
+    (lambda: nondet(alphabet=3), InvalidArgumentError, "^alphabet must be a collection, got 3"),
+    (lambda: nondet(initial={"z"}), InvalidStateError, "^initial state: unknown state 'z'"),
+    (
+        lambda: nondet(transitions=[1]),
+        InvalidArgumentError,
+        "^transitions must be a mapping, got list",
+    ),
+    (
+        lambda: nondet(transitions={"z": {"a": {"q"}}}),
+        InvalidStateError,
+        "^transition source: unknown state 'z'",
+    ),
+    (
+        lambda: nondet(transitions={"q": {"b": {"q"}}}),
+        InvalidSymbolError,
+        "^transition from 'q': symbol 'b' is not in",
+    ),
+    (
+        lambda: nondet(transitions={"q": {"a": {"z"}}}),
+        InvalidStateError,
+        "^transition 'q' --'a'-->: unknown state 'z'",
+    ),
     (
         lambda: nondet(transitions={"q": {"a": "r"}}),
         InvalidArgumentError,

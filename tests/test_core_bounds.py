@@ -1,20 +1,17 @@
-"""Limits and rare paths of the formal core: the largest input still allowed (its
-refusal one step past it is in `tests/test_omega.py`), the smallest input, input cut
-off at its last token, a guard nothing satisfies, an unreachable state in the way,
-the messages of the nondeterministic automaton's constructor.
-Each test kills a mutant that survived `make mutation` (docs/testing.md)."""
+"""Limits and rare paths of the formal core: the largest input still allowed and the
+refusal one step past it, the smallest input, input cut off at its last token, a guard
+nothing satisfies, an unreachable state in the way. Each test kills a mutant that
+survived `make mutation` (docs/testing.md)."""
 
 from __future__ import annotations
 
 import pytest
 
 from automata import (
-    AutomatonError,
     Buchi,
     ConversionError,
     DeterministicOmegaAutomaton,
     HOAError,
-    NondeterministicOmegaAutomaton,
     Rabin,
     read_hoa,
 )
@@ -22,6 +19,7 @@ from automata.convert import to_parity
 from automata.omega import MAX_ENUMERATED_SCC
 from rewardmachines import DSLError, parse, parse_formula
 from rewardmachines.checks import accepted_lasso, accepted_word, check
+from tests.test_core_edges import STAYS_IN_F
 
 
 def ring(size: int) -> DeterministicOmegaAutomaton:
@@ -38,6 +36,15 @@ def test_an_scc_of_the_limit_size_is_still_enumerated() -> None:
     # A ring's only cycle is the whole ring: every proper subset is cut somewhere.
     assert MAX_ENUMERATED_SCC == 14
     assert ring(MAX_ENUMERATED_SCC).realizable_inf_sets() == {frozenset(range(14))}
+
+
+def test_an_scc_past_the_enumeration_limit_is_refused_with_its_size() -> None:
+    with pytest.raises(ConversionError) as caught:
+        ring(MAX_ENUMERATED_SCC + 1).realizable_inf_sets()
+    assert str(caught.value) == (
+        "an SCC of 15 states is too large to enumerate its sub-cycles (limit 14); "
+        "convert to parity instead"
+    )
 
 
 def test_a_hoa_file_without_states_reads_as_an_automaton_without_states() -> None:
@@ -67,10 +74,7 @@ def test_a_bad_first_character_is_named() -> None:
 
 
 def test_the_witness_functions_build_their_own_analysis_when_given_none() -> None:
-    machine = parse(
-        "propositions a\ninitial s\nterminal F\naccept {t}\nstates s, F, t\n"
-        "s -> F : a\ns -> s : !a\nF ~> t : !a\nt -> t : true\n"
-    )
+    machine = parse(STAYS_IN_F)
     lasso = accepted_lasso(machine)
     assert lasso is not None and machine.accepts(lasso)
     word = accepted_word(machine)
@@ -135,30 +139,3 @@ def test_a_sparse_row_in_a_large_alphabet_keeps_its_symbols() -> None:
     witness = automaton.find_accepted()
     assert witness is not None and automaton.accepts(witness)
     assert witness.prefix + witness.cycle == ("a03", "a11")
-
-
-@pytest.mark.parametrize(
-    ("change", "message"),
-    [
-        ({"states": 5}, "states must be a collection, got 5"),
-        ({"alphabet": 3}, "alphabet must be a collection, got 3"),
-        ({"initial": {"z"}}, "initial state: unknown state 'z'"),
-        ({"transitions": [1]}, "transitions must be a mapping, got list"),
-        ({"transitions": {"z": {"a": {"q"}}}}, "transition source: unknown state 'z'"),
-        ({"transitions": {"q": {"b": {"q"}}}}, "transition from 'q': symbol 'b' is not in"),
-        ({"transitions": {"q": {"a": {"z"}}}}, "transition 'q' --'a'-->: unknown state 'z'"),
-    ],
-)
-def test_a_nondeterministic_automaton_names_what_is_wrong(
-    change: dict[str, object], message: str
-) -> None:
-    arguments: dict[str, object] = {
-        "states": {"q", "r"},
-        "alphabet": {"a"},
-        "transitions": {"q": {"a": {"r"}}},
-        "initial": {"q"},
-        "condition": Buchi({"q"}),
-    }
-    with pytest.raises(AutomatonError) as caught:
-        NondeterministicOmegaAutomaton(**(arguments | change))  # type: ignore[arg-type]
-    assert str(caught.value).startswith(message)

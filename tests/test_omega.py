@@ -369,22 +369,6 @@ def test_several_initial_states_make_an_automaton_nondeterministic() -> None:
     assert single.to_deterministic().initial == "q"
 
 
-def test_an_scc_past_the_enumeration_limit_is_refused_with_its_size() -> None:
-    ring = DeterministicOmegaAutomaton(
-        states=set(range(15)),
-        alphabet={"a"},
-        transitions={i: {"a": (i + 1) % 15} for i in range(15)},
-        initial=0,
-        condition=Buchi({0}),
-    )
-    with pytest.raises(ConversionError) as caught:
-        ring.realizable_inf_sets()
-    assert str(caught.value) == (
-        "an SCC of 15 states is too large to enumerate its sub-cycles (limit 14); "
-        "convert to parity instead"
-    )
-
-
 def test_a_state_without_a_row_makes_an_automaton_incomplete() -> None:
     automaton = DeterministicOmegaAutomaton(
         states={"p", "q"},
