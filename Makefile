@@ -39,13 +39,13 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_train_step.py
 
 # Mutation testing of the formal core (not in CI): mutants of the files [tool.mutmut]
-# lists in pyproject.toml against the core's tests. About 6,000 mutants: 101 minutes on
-# 2 cores checked 5,221 (the constructors' and graph routines' mutants come last and cost
-# most), so a whole run takes over 2 hours; a rerun checks only what is unchecked or
-# changed, so a stopped run goes on where it stopped (`make clean` starts afresh).
+# lists in pyproject.toml against the core's tests, with the property tests at 3/10 of
+# their examples (the `mutation` profile, tests/examples.py). About 6,000 mutants: 69
+# minutes on 2 cores for a whole run; a rerun checks only what is unchecked or changed,
+# so a stopped run goes on where it stopped (`make clean` starts afresh).
 mutation: $(STAMP)
 	$(PY) -m pip install -q 'mutmut>=3.8,<4'
-	HYPOTHESIS_PROFILE=ci $(VENV)/bin/mutmut run --max-children 2 > mutation.log 2>&1 || true
+	HYPOTHESIS_PROFILE=mutation $(VENV)/bin/mutmut run --max-children 2 > mutation.log 2>&1 || true
 	$(PY) benchmarks/mutation_report.py --survivors
 
 # Every run behind docs/results.md, one sweep folder each under runs/ (many hours on 2

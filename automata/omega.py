@@ -64,11 +64,13 @@ class _OmegaAutomaton(Frozen):
                 "condition must be a Condition (Buchi, Muller, Rabin, Streett, Parity, ...), "
                 f"got {self.condition!r}"
             )
-        for q in self.condition.states():
-            if q not in self.states:
-                raise InvalidStateError(
-                    f"the {type(self.condition).__name__} condition names unknown state {q!r}"
-                )
+        unknown = self.condition.states() - self.states
+        if unknown:
+            # The first in the package's order, so that the message is the same in every run.
+            q = min(unknown, key=sort_key)
+            raise InvalidStateError(
+                f"the {type(self.condition).__name__} condition names unknown state {q!r}"
+            )
         if isinstance(self.condition, Parity):
             missing = self.states - self.condition.states()
             if missing:

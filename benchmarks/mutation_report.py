@@ -40,6 +40,12 @@ def main() -> None:
         "replace those of --mutants for the mutants it checked (tests only added in "
         "between, so a kill stays a kill)",
     )
+    parser.add_argument(
+        "--against",
+        metavar="DIR",
+        help="the folder of another run over the same code (other tests or settings): "
+        "list the mutants both checked on which the two verdicts differ",
+    )
     args = parser.parse_args()
     metas = sorted(Path(args.mutants).rglob("*.py.meta"))
     if not metas:
@@ -48,6 +54,7 @@ def main() -> None:
     print("| file | mutants | checked | killed | survived | no tests | score |" + extra)
     print("|---|---|---|---|---|---|---|" + ("---|" if args.kinds else ""))
     survivors: list[tuple[Path, str]] = []
+    differing: list[tuple[str, str]] = []
     for meta in metas:
         codes = json.loads(meta.read_text())["exit_code_by_key"]
         if args.rerun:
@@ -80,6 +87,17 @@ def main() -> None:
             f"| {counts['no tests']} | {score} |{split}"
         )
         survivors += [(meta.with_suffix(""), key) for key in mine]
+        if args.against:
+            other = Path(args.against) / meta.relative_to(args.mutants)
+            theirs = json.loads(other.read_text())["exit_code_by_key"] if other.exists() else {}
+            for key, c in codes.items():
+                t = theirs.get(key)
+                if {c in KILLED, t in KILLED} == {True, False} and {c, t} <= KILLED | SURVIVED:
+                    differing.append((key, "killed" if c in KILLED else "survived"))
+    if args.against:
+        print(f"\n{len(differing)} mutants checked by both with different verdicts:")
+        for key, verdict in differing:
+            print(f"{key}: {verdict} here, {'survived' if verdict == 'killed' else 'killed'} there")
     if args.survivors:
         print()
         for _, key in survivors:

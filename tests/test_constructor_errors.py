@@ -61,7 +61,45 @@ CASES: list[tuple[Callable[[], object], type[AutomatonError], str]] = [
     (lambda: EmersonLei("Inf(0)"), InvalidConditionError, "takes a Formula"),  # type: ignore[arg-type]
     (lambda: det(transitions=[("q", "a", "r")]), InvalidArgumentError, "transitions must be"),
     (lambda: det(transitions={"q": ["a", "r"]}), InvalidArgumentError, "transitions of 'q'"),
-    (lambda: det(condition={"q"}), InvalidArgumentError, "condition must be a Condition"),
+    (
+        lambda: det(condition={"q"}),
+        InvalidArgumentError,
+        r"^condition must be a Condition \(Buchi, Muller, Rabin, Streett, Parity, \.\.\.\), got",
+    ),
+    (
+        lambda: det(condition=Buchi({"z"})),
+        InvalidStateError,
+        "^the Buchi condition names unknown state 'z'$",
+    ),
+    # Of unknown states of mixed types the first in the package's order is named.
+    (lambda: det(condition=Buchi({1, "z"})), InvalidStateError, "names unknown state 1$"),
+    (
+        lambda: det(states={"q", "r", 1, "z"}, condition=Parity({"q": 0, "r": 1})),
+        InvalidConditionError,
+        "^state 1 has no parity priority$",
+    ),
+    (
+        lambda: Muller([set()]),
+        InvalidConditionError,
+        "^a Muller table cannot hold the empty set: no infinite run has an empty inf-set$",
+    ),
+    (lambda: det(alphabet=3), InvalidArgumentError, "^alphabet must be a collection, got 3"),
+    (lambda: det(initial="z"), InvalidStateError, "^initial state: unknown state 'z'"),
+    (
+        lambda: det(transitions={"z": {"a": "q"}}),
+        InvalidStateError,
+        "^transition source: unknown state 'z'",
+    ),
+    (
+        lambda: det(transitions={"q": {"b": "q"}}),
+        InvalidSymbolError,
+        "^transition from 'q': symbol 'b' is not in",
+    ),
+    (
+        lambda: det(transitions={"q": {"a": "z"}}),
+        InvalidStateError,
+        "^transition 'q' --'a'-->: unknown state 'z'",
+    ),
     (lambda: det(states=5), InvalidArgumentError, "states must be a collection"),
     (lambda: det(states=[["q"]]), InvalidArgumentError, "hashable"),
     (lambda: nondet(initial="q"), InvalidArgumentError, "single state 'q'; pass"),
@@ -92,10 +130,20 @@ CASES: list[tuple[Callable[[], object], type[AutomatonError], str]] = [
     (
         lambda: nondet(transitions={"q": {"a": "r"}}),
         InvalidArgumentError,
-        "successors of 'q' on 'a'",
+        r"^the successors of 'q' on 'a' must be a collection of states, got the single state "
+        r"'r'; pass \['r'\]$",
+    ),
+    (
+        lambda: nondet(transitions={"q": ["a"]}),
+        InvalidArgumentError,
+        "^the transitions of 'q' must be a mapping, got list$",
     ),
     (lambda: det().rename_states({"q": "x"}), InvalidStateError, "no name for state 'r'"),
-    (lambda: det().accepts("a (a)^w"), InvalidWordError, "expected a Lasso"),  # type: ignore[arg-type]
+    (
+        lambda: det().accepts("a (a)^w"),  # type: ignore[arg-type]
+        InvalidWordError,
+        r"^expected a Lasso \(for example parse_lasso\('a \(b\)\^w'\)\), got str$",
+    ),
     (lambda: nondet().accepts("a (a)^w"), InvalidWordError, "expected a Lasso"),  # type: ignore[arg-type]
     (
         lambda: DFA(states={"q"}, alphabet={"a"}, transitions={}, initial="q", final="q"),

@@ -5,21 +5,35 @@ survived `make mutation` (docs/testing.md)."""
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Iterator
+
 import pytest
 
 from automata import (
+    And,
     Buchi,
+    CoBuchi,
+    Condition,
     ConversionError,
     DeterministicOmegaAutomaton,
+    EmersonLei,
+    Formula,
     HOAError,
+    Inf,
+    Lasso,
+    Muller,
+    Or,
+    Parity,
     Rabin,
     read_hoa,
+    write_hoa,
 )
 from automata.convert import to_parity
 from automata.omega import MAX_ENUMERATED_SCC
 from rewardmachines import DSLError, parse, parse_formula
 from rewardmachines.checks import accepted_lasso, accepted_word, check
-from tests.test_core_edges import STAYS_IN_F
+from tests.test_core_edges import NEVER_STAYS, STAYS_IN_F
 
 
 def ring(size: int) -> DeterministicOmegaAutomaton:
@@ -139,3 +153,149 @@ def test_a_sparse_row_in_a_large_alphabet_keeps_its_symbols() -> None:
     witness = automaton.find_accepted()
     assert witness is not None and automaton.accepts(witness)
     assert witness.prefix + witness.cycle == ("a03", "a11")
+
+
+SUBSETS_OF_ABCD = ["".join(c) for n in range(1, 5) for c in itertools.combinations("abcd", n)]
+
+
+def complete_on(letters: str, condition: Condition) -> DeterministicOmegaAutomaton:
+    """Every letter leads to the state of its name: every set of states is an inf-set."""
+    return DeterministicOmegaAutomaton(
+        states=set(letters),
+        alphabet=set(letters),
+        transitions={q: {x: x for x in letters} for q in letters},
+        initial=letters[0],
+        condition=condition,
+    )
+
+
+@pytest.mark.parametrize(
+    ("table", "outside"),
+    [
+        # The whole SCC is in the table, a part without one state is not.
+        ([set("abc"), set("ab"), set("a"), set("b"), set("c")], {"b", "c"}),
+        # Every part without one state is in the table: a second split finds {c}.
+        ([set("abc"), set("bc"), set("ac"), set("ab"), set("a"), set("b")], {"c"}),
+        # Parts split before met again ({a} in {a, b} and in {a, c}): the search goes on.
+        ([set(s) for s in SUBSETS_OF_ABCD if s != "cd"], {"c", "d"}),
+    ],
+)
+def test_the_muller_complement_search_splits_scc_in_the_table_until_it_leaves_it(
+    table: list[set[str]], outside: set[str]
+) -> None:
+    automaton = complete_on("".join(sorted(set().union(*table))), Muller(table))
+    searched = automaton.with_condition(automaton.condition.dual(automaton.states))
+    witness = searched.find_accepted()
+    assert witness is not None and searched.inf_set(witness) == outside
+    assert searched.accepts(witness) and not automaton.accepts(witness)
+
+
+def test_the_dual_of_a_max_parity_condition_is_a_max_parity_condition() -> None:
+    condition = Parity({"a": 0, "b": 1}, order="max")
+    dual = condition.dual()
+    assert (dual.order, dual.kind) == ("max", "odd")  # type: ignore[attr-defined]
+    assert dual.accepts({"a", "b"}) and not condition.accepts({"a", "b"})
+
+
+@pytest.mark.parametrize(
+    "condition", [CoBuchi({"b"}), Muller([set("ab"), set("c")])], ids=["co-Buchi", "Muller"]
+)
+def test_parity_from_co_buchi_and_from_the_record_orders_priorities_by_max(
+    condition: Condition,
+) -> None:
+    # Lassos through states of both priorities, where min and max orders disagree.
+    automaton = complete_on("abc", condition)
+    parity = to_parity(automaton)
+    assert parity.condition.order == "max"  # type: ignore[attr-defined]
+    for cycle in ("a", "b", "c", "ab", "ac", "bc", "abc"):
+        word = Lasso([], cycle)
+        assert parity.accepts(word) == automaton.accepts(word), cycle
+
+
+def test_hoa_writes_and_reads_a_rabin_condition_without_pairs_as_false() -> None:
+    automaton = complete_on("a", Rabin(()))
+    text = write_hoa(automaton)
+    assert "acc-name: Rabin 0\nAcceptance: 0 f\n" in text
+    assert read_hoa(text).condition == Rabin(())
+
+
+def test_the_finite_word_view_goes_on_from_where_a_forward_leads() -> None:
+    # On "a", s enters F and is forwarded back to s: the view's state (s, F) goes on as s
+    # ("b" keeps s in s), not as F (whose δ_f takes "b" to u).
+    dfa = parse(NEVER_STAYS).to_dfa()
+    a, b = frozenset({"a"}), frozenset({"b"})
+    assert dfa.accepts([a]) and not dfa.accepts([a, b])
+    assert dfa.accepts([a, b, a])
+
+
+def test_the_muller_complement_search_handles_states_of_mixed_types() -> None:
+    automaton = DeterministicOmegaAutomaton(
+        states={0, "x"},
+        alphabet={"a", "b"},
+        transitions={q: {"a": 0, "b": "x"} for q in (0, "x")},
+        initial=0,
+        condition=Muller([{0, "x"}]),
+    )
+    searched = automaton.with_condition(automaton.condition.dual(automaton.states))
+    witness = searched.find_accepted()
+    assert witness is not None and len(searched.inf_set(witness)) == 1
+
+
+def test_a_muller_witness_comes_from_the_first_table_set_in_sort_order() -> None:
+    # The table iterates {1} before {0}; the search takes its sets sorted, so that the
+    # witness does not depend on that order (which, for strings, PYTHONHASHSEED sets).
+    condition = Muller([{0}, {1}])
+    assert next(iter(condition.table)) == {1}
+    automaton = DeterministicOmegaAutomaton(
+        states={0, 1},
+        alphabet={"a", "b"},
+        transitions={q: {"a": 0, "b": 1} for q in (0, 1)},
+        initial=0,
+        condition=condition,
+    )
+    witness = automaton.find_accepted()
+    assert witness is not None and automaton.inf_set(witness) == {0}
+
+
+def test_a_cycle_back_to_its_start_takes_the_nearest_predecessor() -> None:
+    # From 0 the search finds 2 before 1, and both lead back to 0: the shortest cycle
+    # is 0 -> 2 -> 0, not 0 -> 2 -> 1 -> 0 through the lower-numbered 1.
+    automaton = DeterministicOmegaAutomaton(
+        states={0, 1, 2},
+        alphabet={"x", "y"},
+        transitions={0: {"x": 2}, 2: {"x": 0, "y": 1}, 1: {"x": 0}},
+        initial=0,
+        condition=Buchi({0}),
+    )
+    witness = automaton.find_accepted()
+    assert witness == Lasso([], "x")
+
+
+def test_a_formula_of_an_unknown_kind_is_refused_by_the_search() -> None:
+    class Always(Formula):
+        def holds(self, inf_set: frozenset[object]) -> bool:
+            return True
+
+        def negate(self) -> Formula:
+            return Or(())
+
+        def dnf(self) -> list[tuple[frozenset[object], tuple[frozenset[object], ...]]]:
+            return [(frozenset(), ())]
+
+        def atoms(self) -> Iterator[frozenset[object]]:
+            return iter(())
+
+    automaton = complete_on("a", EmersonLei(And((Inf({"a"}), Always()))))
+    with pytest.raises(TypeError, match=r"^not an Emerson-Lei formula: "):
+        automaton.is_empty()
+
+
+def test_a_state_without_a_row_has_no_successor() -> None:
+    partial = DeterministicOmegaAutomaton(
+        states={"q", "r"},
+        alphabet={"a"},
+        transitions={"q": {"a": "r"}},
+        initial="q",
+        condition=Buchi({"q"}),
+    )
+    assert partial.step("r", "a") is None and partial.step("q", "a") == "r"

@@ -19,6 +19,7 @@ from automata import (
     read_hoa,
     write_hoa,
 )
+from tests.examples import examples
 from tests.strategies import (
     ALPHABET,
     all_lassos,
@@ -29,7 +30,7 @@ from tests.strategies import (
 LASSOS = all_lassos(2, 3)
 
 
-@settings(max_examples=80)
+@settings(max_examples=examples(80))
 @given(deterministic_automata(kind="buchi", complete=True), st.booleans())
 def test_negated_acceptance_atoms_mean_the_complement_of_the_set(
     automaton: DeterministicOmegaAutomaton, fin: bool
@@ -44,7 +45,7 @@ def test_negated_acceptance_atoms_mean_the_complement_of_the_set(
         assert read.accepts(word) == expected.accepts(word), word
 
 
-@settings(max_examples=80)
+@settings(max_examples=examples(80))
 @given(deterministic_automata(kind="parity", complete=True))
 def test_a_parity_condition_read_back_keeps_its_order_and_language(
     automaton: DeterministicOmegaAutomaton,
@@ -95,7 +96,7 @@ def test_a_single_pair_rabin_without_outer_parentheses_is_rabin() -> None:
     assert isinstance(read_hoa(text).condition, Rabin)
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(deterministic_automata(kind="muller"))
 def test_every_realisable_inf_set_is_a_strongly_connected_cycle(
     automaton: DeterministicOmegaAutomaton,
@@ -141,13 +142,13 @@ def test_streett_emptiness_refines_what_is_left_after_removing_unserved_requests
     assert automaton.find_accepted() is None
 
 
-@settings(max_examples=200)
+@settings(max_examples=examples(200))
 @given(deterministic_automata(kind="streett"))
 def test_every_streett_witness_is_accepted(automaton: DeterministicOmegaAutomaton) -> None:
     assert_emptiness_is_right(automaton, LASSOS)
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(deterministic_automata())
 def test_completing_an_automaton_keeps_its_language(
     automaton: DeterministicOmegaAutomaton,
@@ -158,7 +159,7 @@ def test_completing_an_automaton_keeps_its_language(
         assert complete.accepts(word) == automaton.accepts(word), word
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(deterministic_automata())
 def test_renaming_states_keeps_the_language(automaton: DeterministicOmegaAutomaton) -> None:
     renamed = automaton.rename_states({q: f"new-{q}" for q in automaton.states})
@@ -221,7 +222,7 @@ def emerson_lei_automata(draw: st.DrawFn) -> DeterministicOmegaAutomaton:
     return base.with_condition(EmersonLei(formula))  # type: ignore[arg-type]
 
 
-@settings(max_examples=300)
+@settings(max_examples=examples(300))
 @given(emerson_lei_automata())
 def test_emerson_lei_emptiness_without_expansion_agrees_with_runs(
     automaton: DeterministicOmegaAutomaton,
@@ -229,7 +230,7 @@ def test_emerson_lei_emptiness_without_expansion_agrees_with_runs(
     assert_emptiness_is_right(automaton, LASSOS)
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(deterministic_automata(kind="streett"))
 def test_streett_as_an_emerson_lei_formula_has_the_same_verdict(
     automaton: DeterministicOmegaAutomaton,
@@ -268,7 +269,7 @@ def test_sixteen_streett_like_pairs_are_decided_without_expanding_the_formula() 
         assert generic.accepts(witness) and streett.accepts(witness)
 
 
-@settings(max_examples=300)
+@settings(max_examples=examples(300))
 @given(deterministic_automata(kind="muller", complete=True))
 def test_the_muller_complement_search_agrees_with_the_formula(
     automaton: DeterministicOmegaAutomaton,

@@ -20,13 +20,14 @@ from automata import (
     read_hoa,
 )
 from automata.determinise import degeneralise, determinise
+from tests.examples import examples
 from tests.strategies import ALPHABET, all_lassos, nondeterministic_buchi, state_names
 
 #: every lasso with a prefix of at most 2 and a cycle of at most 4 letters over {a, b}
 LASSOS = all_lassos(2, 4)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(nondeterministic_buchi(max_states=4))
 def test_determinised_automaton_accepts_the_same_lassos(
     automaton: NondeterministicOmegaAutomaton,
@@ -77,7 +78,7 @@ State: 0
     assert not dpa.accepts(Lasso([a, b], [a, none]))
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=examples(100), deadline=None)
 @given(generalised_buchi())
 def test_degeneralised_automaton_accepts_the_same_lassos(
     automaton: NondeterministicOmegaAutomaton,

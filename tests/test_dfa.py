@@ -5,6 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from automata import DFA, InvalidStateError, InvalidSymbolError
+from tests.examples import examples
 
 ALPHABET = ("a", "b")
 
@@ -76,7 +77,7 @@ def test_minimize_merges_equivalent_states() -> None:
     assert len(redundant.minimize().states) == 2
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(dfas())
 def test_minimize_preserves_language(dfa: DFA) -> None:
     minimal = dfa.minimize()
@@ -87,7 +88,7 @@ def test_minimize_preserves_language(dfa: DFA) -> None:
     assert len(minimal.minimize().states) == len(minimal.states)
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(dfas(), dfas())
 def test_products_and_complement(left: DFA, right: DFA) -> None:
     both, either, neither = left & right, left | right, left.complement()
@@ -97,7 +98,7 @@ def test_products_and_complement(left: DFA, right: DFA) -> None:
         assert neither.accepts(w) != left.accepts(w)
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(dfas())
 def test_emptiness_witness(dfa: DFA) -> None:
     witness = dfa.find_accepted()
@@ -108,7 +109,7 @@ def test_emptiness_witness(dfa: DFA) -> None:
         assert all(not dfa.accepts(w) for w in WORDS if len(w) < len(witness))
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(dfas(), dfas())
 def test_equivalence_counterexample(left: DFA, right: DFA) -> None:
     counterexample = left.counterexample(right)

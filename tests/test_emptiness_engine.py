@@ -24,6 +24,7 @@ from automata import (
     Rabin,
     Streett,
 )
+from tests.examples import examples
 from tests.strategies import ALPHABET, deterministic_automata, nondeterministic_buchi
 
 
@@ -32,7 +33,7 @@ def _oracle_nonempty(automaton: DeterministicOmegaAutomaton) -> bool:
     return any(automaton.condition.accepts(s) for s in automaton.realizable_inf_sets())
 
 
-@settings(max_examples=400)
+@settings(max_examples=examples(400))
 @given(deterministic_automata(max_states=5))
 def test_verdict_equals_the_inf_set_oracle(automaton: DeterministicOmegaAutomaton) -> None:
     witness = automaton.find_accepted()
@@ -41,7 +42,7 @@ def test_verdict_equals_the_inf_set_oracle(automaton: DeterministicOmegaAutomato
         assert automaton.accepts(witness)
 
 
-@settings(max_examples=200)
+@settings(max_examples=examples(200))
 @given(deterministic_automata(max_states=5), st.sampled_from(["dense", "sparse", "mixed"]))
 def test_state_names_do_not_change_the_verdict(
     automaton: DeterministicOmegaAutomaton, naming: str
@@ -62,7 +63,7 @@ def test_state_names_do_not_change_the_verdict(
         assert renamed.accepts(witness) and automaton.accepts(witness)
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(nondeterministic_buchi(max_states=4))
 def test_nondeterministic_verdict_equals_the_oracle(
     automaton: NondeterministicOmegaAutomaton,

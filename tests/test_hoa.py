@@ -19,16 +19,17 @@ from automata import (
     write_hoa,
 )
 from automata.acceptance import FALSE, TRUE
+from tests.examples import examples
 from tests.strategies import deterministic_automata, nondeterministic_buchi
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(deterministic_automata())
 def test_round_trip_deterministic(automaton: DeterministicOmegaAutomaton) -> None:
     assert read_hoa(write_hoa(automaton)) == automaton
 
 
-@settings(max_examples=80)
+@settings(max_examples=examples(80))
 @given(nondeterministic_buchi())
 def test_round_trip_nondeterministic(automaton: NondeterministicOmegaAutomaton) -> None:
     assert read_hoa(write_hoa(automaton)) == automaton

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from automata import DeterministicOmegaAutomaton, Lasso, read_hoa
+from tests.examples import examples
 
 A, B, AB, NONE = frozenset({"a"}), frozenset({"b"}), frozenset({"a", "b"}), frozenset()
 LETTERS = [NONE, A, B, AB]
@@ -216,7 +217,7 @@ ACCEPTANCES: dict[str, Callable[[set[int]], bool]] = {
 }
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(
     st.integers(1, 4).flatmap(
         lambda n: st.tuples(

@@ -48,3 +48,15 @@ def test_no_meta_files_is_a_clear_error(tmp_path: Path) -> None:
     done = report("--mutants", str(tmp_path))
     assert done.returncode == 1
     assert done.stderr.strip() == f"no {tmp_path}/**/*.py.meta: run `make mutation` first"
+
+
+def test_against_lists_the_mutants_whose_verdicts_differ(tmp_path: Path) -> None:
+    here = metas(tmp_path / "here", {"x.a": 1, "x.b": 0, "x.c": 0, "x.d": None, "x.e": 3})
+    there = metas(tmp_path / "there", {"x.a": 0, "x.b": 1, "x.c": 0, "x.d": 0, "x.e": 1})
+    done = report("--mutants", str(here), "--against", str(there))
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[-3:] == [
+        "2 mutants checked by both with different verdicts:",
+        "x.a: killed here, survived there",
+        "x.b: survived here, killed there",
+    ]

@@ -24,6 +24,7 @@ from automata.convert import (
     streett_chain_to_parity,
     to_muller,
 )
+from tests.examples import examples
 from tests.strategies import (
     all_lassos,
     assert_emptiness_is_right,
@@ -168,7 +169,7 @@ def test_emptiness_witness_for_each_condition() -> None:
     assert base.with_condition(Rabin([({"last_a", "last_b"}, {"last_b"})])).is_empty()
 
 
-@settings(max_examples=200)
+@settings(max_examples=examples(200))
 @given(deterministic_automata())
 def test_witness_is_accepted_and_empty_accepts_nothing(
     automaton: DeterministicOmegaAutomaton,
@@ -176,20 +177,20 @@ def test_witness_is_accepted_and_empty_accepts_nothing(
     assert_emptiness_is_right(automaton, SMALL_LASSOS)
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(nondeterministic_buchi())
 def test_nba_witness_and_emptiness(automaton: NondeterministicOmegaAutomaton) -> None:
     assert_emptiness_is_right(automaton, SMALL_LASSOS)
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(deterministic_automata(), lassos())
 def test_nondeterministic_view_agrees(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
     assert automaton.to_nondeterministic().accepts(word) == automaton.accepts(word)
 
 
 @pytest.mark.parametrize("kind", KINDS)
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(data=st.data())
 def test_complement_flips(kind: str, data: st.DataObject) -> None:
     automaton = data.draw(deterministic_automata(kind=kind))
@@ -197,7 +198,7 @@ def test_complement_flips(kind: str, data: st.DataObject) -> None:
     assert automaton.complement().accepts(word) != automaton.accepts(word)
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(deterministic_automata(max_states=4), lassos())
 def test_conversions_preserve_acceptance(
     automaton: DeterministicOmegaAutomaton, word: Lasso
@@ -212,7 +213,7 @@ def test_conversions_preserve_acceptance(
         assert converted.accepts(word) == expected, converted.condition
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(deterministic_automata(kind="buchi"), lassos())
 def test_buchi_conversions_are_direct(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
     for converted in (automaton.to_rabin(), automaton.to_streett(), automaton.to_parity()):
@@ -220,7 +221,7 @@ def test_buchi_conversions_are_direct(automaton: DeterministicOmegaAutomaton, wo
         assert converted.accepts(word) == automaton.accepts(word)
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(deterministic_automata(kind="parity"), lassos())
 def test_parity_chain_round_trip(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
     rabin = automaton.to_rabin()
@@ -233,7 +234,7 @@ def test_parity_chain_round_trip(automaton: DeterministicOmegaAutomaton, word: L
         assert back.accepts(word) == expected
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(deterministic_automata(kind="muller", max_states=4), lassos())
 def test_lar_preserves_acceptance(automaton: DeterministicOmegaAutomaton, word: Lasso) -> None:
     assert muller_to_parity(automaton).accepts(word) == automaton.accepts(word)
@@ -250,7 +251,7 @@ def test_to_muller_lists_realisable_sets() -> None:
     assert muller.condition.table == {frozenset({"last_b"}), frozenset({"last_a", "last_b"})}
 
 
-@settings(max_examples=50)
+@settings(max_examples=examples(50))
 @given(deterministic_automata(), st.data())
 def test_rename_states(automaton: DeterministicOmegaAutomaton, data: st.DataObject) -> None:
     renamed = automaton.rename_states({q: f"r_{q}" for q in automaton.states})

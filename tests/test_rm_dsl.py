@@ -18,6 +18,7 @@ from rewardmachines import (
     to_dsl,
 )
 from rewardmachines.library import builtin_path
+from tests.examples import examples
 from tests.rm_strategies import machines
 
 MINIMAL = """propositions a, b
@@ -182,7 +183,7 @@ def test_builtin_round_trip(name: str) -> None:
     assert load(builtin_path(name)) == machine
 
 
-@settings(max_examples=150)
+@settings(max_examples=examples(150))
 @given(machines())
 def test_print_then_parse_gives_an_equal_machine(machine: RewardMachine) -> None:
     assert parse(to_dsl(machine)) == machine
@@ -227,7 +228,7 @@ TOKENS = st.sampled_from(
 )
 
 
-@settings(max_examples=300)
+@settings(max_examples=examples(300))
 @given(st.one_of(st.text(max_size=60), st.lists(TOKENS, max_size=25).map(" ".join)))
 def test_parser_raises_only_its_own_error(text: str) -> None:
     with contextlib.suppress(DSLError):

@@ -16,6 +16,7 @@ from rewardmachines import (
     parse,
 )
 from rewardmachines.formulas import valuations as all_valuations
+from tests.examples import examples
 from tests.rm_strategies import machines, valuations
 
 LE, LFU, LFP = "Loader empty", "Loader filled (unprocessed)", "Loader filled (processed)"
@@ -144,7 +145,7 @@ def test_one_run_semantics_for_step_run_accepts_and_words() -> None:
     assert not machine.to_dfa().accepts([frozenset({"p"}), frozenset({"e"}), frozenset({"p"})])
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(machines(), st.data())
 def test_run_and_accepts_equal_repeated_steps(machine: RewardMachine, data: st.DataObject) -> None:
     props = list(machine.propositions)
@@ -182,7 +183,7 @@ def test_run_and_accepts_equal_repeated_steps(machine: RewardMachine, data: st.D
         assert dfa.accepts([frozenset(v) for v in word]) == machine.accepts(word)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(machines(), st.data())
 def test_accepts_agrees_with_the_muller_automaton(
     machine: RewardMachine, data: st.DataObject

@@ -14,6 +14,7 @@ from rewardmachines import (
     write_reference,
 )
 from rewardmachines.reference import ReferenceFormatWarning
+from tests.examples import examples
 from tests.rm_strategies import machines
 
 OFFICE = """0 # initial state
@@ -46,7 +47,7 @@ def test_round_trip() -> None:
     assert read_reference(write_reference(machine)) == machine
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(machines())
 def test_write_then_read_keeps_the_transition_function(machine: RewardMachine) -> None:
     from rewardmachines.formulas import valuations

@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rewardmachines.formulas import MAX_TRUTH_TABLE_PROPOSITIONS, ValuationSpace, holds
+from tests.examples import examples
 
 
 def exactly_one(props: list[sympy.Symbol]) -> sympy.Basic:
@@ -18,7 +19,7 @@ def exactly_one(props: list[sympy.Symbol]) -> sympy.Basic:
     return sympy.And(sympy.Or(*props), *pairs)
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(
     sizes=st.lists(st.integers(2, 5), min_size=4, max_size=7),
     free=st.integers(0, 2),
