@@ -288,14 +288,3 @@ def test_a_formula_of_an_unknown_kind_is_refused_by_the_search() -> None:
     automaton = complete_on("a", EmersonLei(And((Inf({"a"}), Always()))))
     with pytest.raises(TypeError, match=r"^not an Emerson-Lei formula: "):
         automaton.is_empty()
-
-
-def test_a_state_without_a_row_has_no_successor() -> None:
-    partial = DeterministicOmegaAutomaton(
-        states={"q", "r"},
-        alphabet={"a"},
-        transitions={"q": {"a": "r"}},
-        initial="q",
-        condition=Buchi({"q"}),
-    )
-    assert partial.step("r", "a") is None and partial.step("q", "a") == "r"

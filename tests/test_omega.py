@@ -370,7 +370,7 @@ def test_several_initial_states_make_an_automaton_nondeterministic() -> None:
     assert single.to_deterministic().initial == "q"
 
 
-def test_a_state_without_a_row_makes_an_automaton_incomplete() -> None:
+def test_a_state_without_a_row_has_no_successor_and_makes_an_automaton_incomplete() -> None:
     automaton = DeterministicOmegaAutomaton(
         states={"p", "q"},
         alphabet={"a"},
@@ -378,6 +378,7 @@ def test_a_state_without_a_row_makes_an_automaton_incomplete() -> None:
         initial="p",
         condition=Buchi({"p"}),
     )
+    assert automaton.step("q", "a") is None and automaton.step("p", "a") == "q"
     assert not automaton.is_complete()
     assert automaton.complete().is_complete()
 
