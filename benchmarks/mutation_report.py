@@ -56,12 +56,10 @@ def main() -> None:
     survivors: list[tuple[Path, str]] = []
     differing: list[tuple[str, str]] = []
     for meta in metas:
-        codes = json.loads(meta.read_text())["exit_code_by_key"]
+        codes = _codes(meta)
         if args.rerun:
-            later = Path(args.rerun) / meta.relative_to(args.mutants)
-            if later.exists():
-                rerun = json.loads(later.read_text())["exit_code_by_key"]
-                codes.update({k: c for k, c in rerun.items() if k in codes and c is not None})
+            rerun = _codes(Path(args.rerun) / meta.relative_to(args.mutants))
+            codes.update({k: c for k, c in rerun.items() if k in codes and c is not None})
         counts = Counter(
             "killed"
             if c in KILLED
@@ -88,11 +86,11 @@ def main() -> None:
         )
         survivors += [(meta.with_suffix(""), key) for key in mine]
         if args.against:
-            other = Path(args.against) / meta.relative_to(args.mutants)
-            theirs = json.loads(other.read_text())["exit_code_by_key"] if other.exists() else {}
+            theirs = _codes(Path(args.against) / meta.relative_to(args.mutants))
+            checked_codes = KILLED | SURVIVED
             for key, c in codes.items():
                 t = theirs.get(key)
-                if {c in KILLED, t in KILLED} == {True, False} and {c, t} <= KILLED | SURVIVED:
+                if c in checked_codes and t in checked_codes and (c in KILLED) != (t in KILLED):
                     differing.append((key, "killed" if c in KILLED else "survived"))
     if args.against:
         print(f"\n{len(differing)} mutants checked by both with different verdicts:")
@@ -107,6 +105,14 @@ def main() -> None:
         for mutated_file, key in survivors:
             before, after = _change(mutated_file, key)
             print(f"| `{key.split('.', 1)[1]}` | `{before}` | `{after}` |")
+
+
+def _codes(meta: Path) -> dict[str, int | None]:
+    """Each mutant's exit code in a ``.py.meta`` file (none for a file that is not there)."""
+    if not meta.exists():
+        return {}
+    codes: dict[str, int | None] = json.loads(meta.read_text())["exit_code_by_key"]
+    return codes
 
 
 _FUNCTIONS: dict[Path, dict[str, ast.AST]] = {}

@@ -5,7 +5,12 @@ import os
 MUTATION = os.environ.get("HYPOTHESIS_PROFILE") == "mutation"
 
 
+def fewer(n: int) -> int:
+    """3/10 of ``n``, at least 10: the `mutation` profile's share of a test's examples."""
+    return max(10, n * 3 // 10)
+
+
 def examples(n: int) -> int:
-    """`n`; under the `mutation` profile 3/10 of it, at least 10, so that a whole mutation
-    run fits a session (every surviving mutant runs every property test that reaches it)."""
-    return max(10, n * 3 // 10) if MUTATION else n
+    """`n`; under the `mutation` profile fewer(n), so that a whole mutation run fits a
+    session (every surviving mutant runs every property test that reaches it)."""
+    return fewer(n) if MUTATION else n

@@ -6,7 +6,7 @@ survived `make mutation` (docs/testing.md)."""
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator
+from collections.abc import Hashable, Iterator, Sequence
 
 import pytest
 
@@ -158,13 +158,13 @@ def test_a_sparse_row_in_a_large_alphabet_keeps_its_symbols() -> None:
 SUBSETS_OF_ABCD = ["".join(c) for n in range(1, 5) for c in itertools.combinations("abcd", n)]
 
 
-def complete_on(letters: str, condition: Condition) -> DeterministicOmegaAutomaton:
-    """Every letter leads to the state of its name: every set of states is an inf-set."""
+def complete_on(states: Sequence[Hashable], condition: Condition) -> DeterministicOmegaAutomaton:
+    """Each state is also the letter that leads to it: every set of states is an inf-set."""
     return DeterministicOmegaAutomaton(
-        states=set(letters),
-        alphabet=set(letters),
-        transitions={q: {x: x for x in letters} for q in letters},
-        initial=letters[0],
+        states=set(states),
+        alphabet=set(states),
+        transitions={q: {x: x for x in states} for q in states},
+        initial=states[0],
         condition=condition,
     )
 
@@ -229,13 +229,7 @@ def test_the_finite_word_view_goes_on_from_where_a_forward_leads() -> None:
 
 
 def test_the_muller_complement_search_handles_states_of_mixed_types() -> None:
-    automaton = DeterministicOmegaAutomaton(
-        states={0, "x"},
-        alphabet={"a", "b"},
-        transitions={q: {"a": 0, "b": "x"} for q in (0, "x")},
-        initial=0,
-        condition=Muller([{0, "x"}]),
-    )
+    automaton = complete_on([0, "x"], Muller([{0, "x"}]))
     searched = automaton.with_condition(automaton.condition.dual(automaton.states))
     witness = searched.find_accepted()
     assert witness is not None and len(searched.inf_set(witness)) == 1
@@ -246,13 +240,7 @@ def test_a_muller_witness_comes_from_the_first_table_set_in_sort_order() -> None
     # witness does not depend on that order (which, for strings, PYTHONHASHSEED sets).
     condition = Muller([{0}, {1}])
     assert next(iter(condition.table)) == {1}
-    automaton = DeterministicOmegaAutomaton(
-        states={0, 1},
-        alphabet={"a", "b"},
-        transitions={q: {"a": 0, "b": 1} for q in (0, 1)},
-        initial=0,
-        condition=condition,
-    )
+    automaton = complete_on([0, 1], condition)
     witness = automaton.find_accepted()
     assert witness is not None and automaton.inf_set(witness) == {0}
 
