@@ -565,10 +565,10 @@ def _duration(seconds: float) -> str:
 
 def confidence(values: Sequence[float]) -> tuple[float, float, float]:
     """Mean, standard deviation and the half-width of the 95 % confidence interval of
-    the mean (Student's t; 0 for one value)."""
+    the mean (Student's t). One value has neither a spread nor an interval: both NaN."""
     mean = statistics.fmean(values)
     if len(values) < 2:
-        return mean, 0.0, 0.0
+        return mean, math.nan, math.nan
     sd = statistics.stdev(values)
     df = len(values) - 1
     t = T975[df - 1] if df <= len(T975) else 1.96
@@ -624,6 +624,8 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
         if value is None:
             return "—"
         mean, sd, half = value
+        if math.isnan(sd):
+            return f"{mean:+.2f} (one seed)"
         return f"{mean:+.2f} ({sd:.2f}) [{mean - half:+.2f}, {mean + half:+.2f}]"
 
     for row in rows:
@@ -659,8 +661,10 @@ def write_report(out: Path) -> str:
             for measure, value in row.items():
                 if isinstance(value, tuple):
                     mean, sd, half = value
-                    writer.writerow([row["group"], row["seeds"], measure, mean, sd,
-                                     mean - half, mean + half])  # fmt: skip
+                    spread = [] if math.isnan(sd) else [sd, mean - half, mean + half]
+                    # one seed: sd and interval left empty, not a zero-width interval
+                    writer.writerow([row["group"], row["seeds"], measure, mean,
+                                     *(spread or ["", "", ""])])  # fmt: skip
     return text
 
 

@@ -3,7 +3,9 @@ failing point, refusing a second sweep in one folder, and the report."""
 
 from __future__ import annotations
 
+import csv
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -122,8 +124,12 @@ def test_a_failing_point_is_reported_and_the_others_finish(
     text_report, rows = report(out)
     assert len(rows) == 1 and rows[0]["seeds"] == 1
     assert "Not evaluated (failed or not run yet): diverges." in text_report
+    # one seed: a mean, and no spread or interval pretending to be one of width 0
+    (line,) = [row for row in text_report.splitlines() if row.endswith("(one seed) |")]
+    assert line.count("(one seed)") == 4 and "[" not in line
     assert main(["--report", str(out)]) == 0
-    assert (out / "report.csv").read_text().startswith("group,seeds,measure")
+    table = list(csv.DictReader((out / "report.csv").open()))
+    assert table and all(r["sd"] == r["ci_low"] == r["ci_high"] == "" for r in table)
 
 
 def test_a_second_sweep_is_never_run_into_the_same_folder(
@@ -147,7 +153,8 @@ def test_a_second_sweep_is_never_run_into_the_same_folder(
 def test_confidence_interval_over_seeds() -> None:
     mean, sd, half = confidence([1.0, 2.0, 3.0])
     assert (mean, sd) == (2.0, 1.0) and half == pytest.approx(4.303 / 3**0.5)
-    assert confidence([5.0]) == (5.0, 0.0, 0.0)
+    mean, sd, half = confidence([5.0])
+    assert mean == 5.0 and math.isnan(sd) and math.isnan(half)
 
 
 def test_ray_missing_says_how_to_install_it(
