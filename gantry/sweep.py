@@ -661,10 +661,9 @@ def write_report(out: Path) -> str:
             for measure, value in row.items():
                 if isinstance(value, tuple):
                     mean, sd, half = value
-                    spread = [] if math.isnan(sd) else [sd, mean - half, mean + half]
                     # one seed: sd and interval left empty, not a zero-width interval
-                    writer.writerow([row["group"], row["seeds"], measure, mean,
-                                     *(spread or ["", "", ""])])  # fmt: skip
+                    spread = ["", "", ""] if math.isnan(sd) else [sd, mean - half, mean + half]
+                    writer.writerow([row["group"], row["seeds"], measure, mean, *spread])
     return text
 
 
