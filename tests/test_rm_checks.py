@@ -88,6 +88,17 @@ def test_accepting_set_must_be_a_possible_inf_set() -> None:
     assert result.status == FAIL and "cannot be reached" in result.detail
 
 
+def test_the_first_impossible_accepting_set_in_sort_order_is_named() -> None:
+    # Both {s, t} and {s, u} fail; the report must not depend on set iteration order.
+    machine = parse(
+        HEADER + "terminal E\naccept {s, u}\naccept {s, t}\n"
+        "s -> E : true\nt -> E : true\nu -> E : true\nE ~> s : true\n"
+    )
+    result = check(machine).result("acceptance: 𝓕 sets are possible inf-sets")
+    assert result.status == FAIL
+    assert result.witness == frozenset({"s", "t"}) and "{s, t}" in result.detail
+
+
 def test_f_and_accepting_sets_disjoint() -> None:
     machine = RewardMachine(
         states=["s", "E"],
@@ -129,6 +140,30 @@ def test_forwarding_rules() -> None:
     assert "leads into F" in check(into_f).result("forwarding δ_f").detail
     partial = two_terminal_states(Transition("E", "s", forwarding=True))
     assert "'G' has no δ_f" in check(partial).result("forwarding δ_f").detail
+    # With several faults the first in the machine's order is named.
+    both_pay = two_terminal_states(
+        Transition("G", "s", reward=2, forwarding=True),
+        Transition("E", "s", reward=5, forwarding=True),
+    )
+    assert "'G' ~> 's' pays 2" in check(both_pay).result("forwarding δ_f").detail
+
+
+def test_the_first_terminal_state_without_forwarding_in_state_order_is_named() -> None:
+    a = sympy.Symbol("a")
+    machine = RewardMachine(
+        states=["s", "H", "G", "E"],
+        propositions=["a"],
+        initial="s",
+        terminal={"E", "G", "H"},
+        accepting=[["s"]],
+        transitions=[
+            Transition("s", "s", a),
+            Transition("s", "E", ~a),
+            Transition("H", "s", forwarding=True),
+        ],
+    )
+    result = check(machine).result("forwarding δ_f")
+    assert result.status == FAIL and result.witness == "G"
 
 
 def test_episodic_checks() -> None:
