@@ -140,7 +140,7 @@ def test_forwarding_rules() -> None:
     assert "leads into F" in check(into_f).result("forwarding δ_f").detail
     partial = two_terminal_states(Transition("E", "s", forwarding=True))
     assert "'G' has no δ_f" in check(partial).result("forwarding δ_f").detail
-    # With several faults the first in the machine's order is named.
+    # With two paying δ_f the first in transition order is named.
     both_pay = two_terminal_states(
         Transition("G", "s", reward=2, forwarding=True),
         Transition("E", "s", reward=5, forwarding=True),
