@@ -20,6 +20,7 @@ demo: $(STAMP)
 	$(PY) examples/demo.py
 
 test: $(STAMP)
+	@command -v dot >/dev/null || echo "note: Graphviz's dot is missing, so the tests that draw SVG files are skipped (apt-get install graphviz)"
 	$(PY) -m pytest
 	$(MAKE) lint typecheck
 

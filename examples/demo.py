@@ -1,8 +1,9 @@
 """The main job in small, on built-in defaults: the automata core; the thesis's reward
 machines checked, decided and drawn; the adjusted approach trained from scratch on the
-gantry cell (or ``DEMO_CELL``: a shipped cell's name or a cell file) for a few minutes
-(``DEMO_MINUTES``, default 3, preset ``fast``) and compared, paired on the same
-episodes, with the greedy rule and the optimal cycle.
+gantry cell (or ``DEMO_CELL``: a shipped cell's name or a cell file) with preset
+``auto`` for its budget in actions (``DEMO_ACTIONS``, default the preset's: 150,000 on
+the thesis's cell, the same model on any machine; or ``DEMO_MINUTES`` of wall clock)
+and compared, paired on the same episodes, with the greedy rule and the optimal cycle.
 Outputs go to ``out/``.
 
 Run with ``make demo``.
@@ -103,16 +104,27 @@ def reward_machines(out: Path) -> None:
         print(f"drew {path}")
 
 
-def demo_minutes() -> str:
-    """``DEMO_MINUTES`` (default 3), which must be a positive number."""
-    text = os.environ.get("DEMO_MINUTES", "3")
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not 0 < value < math.inf:
-        raise SystemExit(f"error: DEMO_MINUTES must be a positive number of minutes, not {text!r}")
-    return text
+def demo_budget() -> list[str]:
+    """gantry-train's budget: ``DEMO_ACTIONS`` (a positive integer), ``DEMO_MINUTES``
+    (a positive number) or neither (the auto preset's own budget in actions)."""
+    actions, minutes = os.environ.get("DEMO_ACTIONS", ""), os.environ.get("DEMO_MINUTES", "")
+    if actions and minutes:
+        raise SystemExit("error: set DEMO_ACTIONS or DEMO_MINUTES, not both")
+    if actions:
+        if not actions.isdigit() or int(actions) < 1:
+            raise SystemExit(f"error: DEMO_ACTIONS must be a positive integer, not {actions!r}")
+        return ["--actions", actions]
+    if minutes:
+        try:
+            value = float(minutes)
+        except ValueError:
+            value = math.nan
+        if not 0 < value < math.inf:
+            raise SystemExit(
+                f"error: DEMO_MINUTES must be a positive number of minutes, not {minutes!r}"
+            )
+        return ["--minutes", minutes]
+    return []
 
 
 def demo_cell() -> str | None:
@@ -133,18 +145,19 @@ def demo_cell() -> str | None:
 def gantry_training(out: Path) -> None:
     from gantry.experiments import eval_main, train_main
 
-    minutes = demo_minutes()
+    budget = demo_budget()
     cell = demo_cell()
     run = out / ("demo-adjusted" if cell is None else f"demo-adjusted-{Path(cell).stem}")
     if run.exists():
         print(f"replacing {run} from the last demo (each demo trains from scratch)")
         shutil.rmtree(run)
     where = "the thesis's cell" if cell is None else f"the cell {cell}"
+    told = " ".join(budget[1:]) + (" actions" if "--actions" in budget else " minute(s)")
     print(
-        f"== training the adjusted approach from scratch on {where}, preset fast, "
-        f"{minutes} minute(s) =="
+        f"== training the adjusted approach from scratch on {where}, preset auto, "
+        f"{told if budget else 'its budget in actions'} =="
     )
-    argv = ["--approach", "adjusted", "--preset", "fast", "--minutes", minutes, "--seed", "0"]
+    argv = ["--approach", "adjusted", "--preset", "auto", *budget, "--seed", "0"]
     if cell is not None:
         argv += ["--cell", cell]
     code = train_main([*argv, "--out", str(run)])
@@ -157,7 +170,7 @@ def gantry_training(out: Path) -> None:
 
 
 def main() -> None:
-    demo_minutes()  # bad settings end the demo before any work
+    demo_budget()  # bad settings end the demo before any work
     demo_cell()
     out = Path("out")
     out.mkdir(exist_ok=True)

@@ -35,13 +35,20 @@ def train_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--preset",
         default="thesis",
-        help="adjusted: thesis or fast; original: thesis, origRM1 or origRM2; "
-        "basic: thesis or basicModel2",
+        help="adjusted: thesis, fast or auto; original: thesis, origRM1 or origRM2; "
+        "basic: thesis, basicModel2 or auto (auto: settings that follow from the cell, "
+        "see docs/results.md)",
     )
     parser.add_argument("--crm", choices=["thesis", "exact"], default="thesis")
     budget = parser.add_mutually_exclusive_group()
     budget.add_argument("--episodes", type=int)
     budget.add_argument("--minutes", type=float, help="stop after this much wall-clock time")
+    budget.add_argument(
+        "--actions",
+        type=int,
+        help="stop with the episode in which the run's actions reach this (the same model "
+        "on any machine; --preset auto's default: five times its exploration)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--double-dqn", action="store_true")
     parser.add_argument(

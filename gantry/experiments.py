@@ -4,6 +4,7 @@ experiment code that joins ``gantry``, ``rewardmachines`` and ``rl``."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import itertools
 import json
@@ -17,6 +18,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from gantry._cli import INTERRUPTED
 from gantry.cell import CellState, GantryCell
@@ -28,9 +30,10 @@ from gantry.env import GantryEnv
 from gantry.evaluation import Baseline, EpisodeResult, EvalPolicy, compare, play, summary
 from gantry.labelling import GantryLabelling
 from gantry.machine import machine_for
+from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
 from gantry.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
-from rl.dqn import PRESETS, TrainingDiverged, load_model, override_value
+from rl.dqn import TrainingDiverged, load_model, override_value
 from rl.seeds import episode_seed, episode_seeds
 
 #: What torch.load, pickle and json raise on a truncated, empty or foreign file.
@@ -47,6 +50,8 @@ RUN_OPTIONS = (
     "--learner",
     "--set",
 )
+#: The budget options: a new one on --resume extends the run, else its saved budget holds.
+BUDGETS = ("--episodes", "--minutes", "--actions")
 #: The files of a run folder: a folder holding any of them is never trained into anew.
 RUN_FILES = ("settings.json", "metrics.jsonl", "checkpoint.pt", "application_model.pt")
 #: What ``--learner tabular`` changes in the approach's preset: epsilon falls per action
@@ -133,13 +138,12 @@ def train_main(argv: Sequence[str] | None = None) -> int:
             f"--resume continues the run as its settings.json says; {', '.join(given)} "
             "cannot change it"
         )
-    if args.preset not in PRESETS[args.approach]:
-        parser.error(
-            f"--preset {args.preset!r} is not one of the {args.approach} approach's: "
-            f"{', '.join(PRESETS[args.approach])}"
-        )
+    if (problem := check_preset(args.approach, args.preset)) is not None:
+        parser.error(f"--{problem}")
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be at least 1, not {args.episodes}")
+    if args.actions is not None and args.actions < 1:
+        parser.error(f"--actions must be at least 1, not {args.actions}")
     if args.minutes is not None and not (0 < args.minutes < float("inf")):
         parser.error(f"--minutes must be a positive number, not {args.minutes}")
     if args.seed < 0:
@@ -153,7 +157,14 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         except ConfigError as error:
             parser.error(f"--cell: {error}")
     out = Path(args.out)
-    preset = DQNConfig.preset(args.approach, args.preset)
+    if args.preset == "auto" and not args.resume:
+        if args.learner == "tabular":
+            parser.error("--preset auto is for --learner dqn")
+        if args.approach == "original":
+            parser.error("--preset auto is for the adjusted and basic approaches")
+        preset = auto_config(args.approach, run_cell({"cell": cell} if cell else {}))
+    else:
+        preset = DQNConfig.preset(args.approach, "thesis" if args.resume else args.preset)
     if args.learner == "tabular":
         if args.double_dqn:
             parser.error("--double-dqn is for --learner dqn")
@@ -167,18 +178,23 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         config = dataclasses.replace(config, **dqn_overrides(args.set))
     except ValueError as error:
         parser.error(f"--set: {error}")
-    episodes = args.episodes if args.episodes is not None else (10**9 if args.minutes else 8700)
-    config = dataclasses.replace(config, episodes=episodes)
+    actions = args.actions or 0
+    if args.preset == "auto" and not (args.episodes or args.minutes or args.actions):
+        actions = auto_budget(config)
+    open_ended = args.minutes or actions
+    episodes = args.episodes if args.episodes is not None else (10**9 if open_ended else 8700)
+    config = dataclasses.replace(config, episodes=episodes, actions=actions)
     settings = {
         "approach": args.approach,
         "preset": args.preset,
         "crm": args.crm,
         "learner": args.learner,
+        "minutes": args.minutes,
         "dqn": dataclasses.asdict(config),
     }
     if cell is not None:
         settings["cell"] = cell
-    restart = False
+    restart = rewrite = False
     if args.resume:
         if not (out / "settings.json").exists():
             parser.error(f"--resume: {out} holds no run (no settings.json)")
@@ -188,12 +204,13 @@ def train_main(argv: Sequence[str] | None = None) -> int:
             saved = json.loads((out / "settings.json").read_text())
             run_cell(saved, str(out / "settings.json"))
             settings = saved
-            config = DQNConfig(
-                **{
-                    **saved["dqn"],
-                    "episodes": episodes if args.episodes else saved["dqn"]["episodes"],
-                }
-            )
+            extended = [o for o in BUDGETS if getattr(args, o[2:]) is not None]
+            dqn = dict(saved["dqn"])
+            if extended:  # a new budget replaces the saved one
+                dqn.update(episodes=episodes, actions=actions)
+                settings = {**saved, "minutes": args.minutes, "dqn": dqn}
+                rewrite = True
+            config = DQNConfig(**dqn)
         except ConfigError as error:
             parser.error(f"--resume: {error}")
         except (OSError, ValueError, KeyError, TypeError) as error:
@@ -216,7 +233,9 @@ def train_main(argv: Sequence[str] | None = None) -> int:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as error:
             parser.error(f"--out {out}: {error.strerror}")
-        (out / "settings.json").write_text(json.dumps(settings, indent=2))
+        write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
+    if rewrite:
+        write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
     if restart:
         for name in (*RUN_FILES[1:], "application_model.npz", "memory_stats.json"):
             (out / name).unlink(missing_ok=True)
@@ -225,10 +244,17 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         out,
         settings,
         config,
-        args.minutes,
+        settings.get("minutes"),
         resume=args.resume and not restart,
         tensorboard=args.tensorboard,
     )
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
 
 
 def dqn_overrides(items: Sequence[str]) -> dict[str, Any]:
@@ -268,7 +294,18 @@ def run_training(
     # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval does.
     review_env = make_env("basic" if settings["approach"] == "basic" else "adjusted", None, cell)
     kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
-    trainer = kind(env, config, out, probes=probe_inputs(env), review_env=review_env)
+    reference = (
+        greedy_reference(cell, config.review_episodes) if config.select == "evaluate" else None
+    )
+    trainer = kind(
+        env,
+        config,
+        out,
+        probes=probe_inputs(env),
+        review_env=review_env,
+        guide=greedy_guide if config.guide_probability or config.demonstration_weight else None,
+        reference=reference,
+    )
     if resume:
         try:
             trainer.resume()
@@ -321,7 +358,10 @@ def run_training(
         last_tick = now
 
     try:
-        trainer.train(on_episode=report)
+        # One BLAS thread: the network is small, and two runs on two cores with two
+        # threads each spend most of their time waiting for each other.
+        with threadpool_limits(limits=1, user_api="blas"):
+            trainer.train(on_episode=report)
     except TrainingDiverged as error:
         print(f"error: {out}: {error}", file=sys.stderr)
         return 2
@@ -347,7 +387,27 @@ def run_training(
         return INTERRUPTED
     if every:
         print(f"stopped after episode {trainer.episode}; application model and checkpoint in {out}")
+    if (verdict := selection_text(trainer.selection())) is not None:
+        print(verdict, file=sys.stderr if verdict.startswith("WARNING") else sys.stdout)
     return 0
+
+
+def selection_text(selection: dict[str, Any]) -> str | None:
+    """What a run says of its kept model against greedy on its review episodes
+    (selection.json), or None where it was not paired."""
+    if "difference" not in selection:
+        return None
+    n = selection["review_episodes"]
+    figures = (
+        f"{selection['difference']:+.2f} parts/h (standard error "
+        f"{selection['standard_error']:.2f}, {selection['wins']} wins of {n})"
+    )
+    if selection["beats_reference"]:
+        return f"the kept model beats greedy on its {n} review episodes: {figures}"
+    return (
+        f"WARNING: the kept model does NOT beat greedy on its {n} review episodes: "
+        f"{figures}; greedy is the better policy for this cell until a longer run does"
+    )
 
 
 def spent_seconds(out: Path, episodes: int) -> float:
@@ -611,6 +671,8 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {out}: cannot load the trained run: {error}", file=sys.stderr)
         return 2
     results = evaluate(out, args.episodes, args.hours, agent, show_progress=True)
+    with contextlib.suppress(OSError, ValueError):
+        results["selection"] = json.loads((out / "selection.json").read_text())
     (out / "evaluation.json").write_text(json.dumps(results, indent=2))
     print(report_text(out, results))
     return 0
@@ -662,6 +724,8 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
         lines.append(f"  re-entries into {c['return_state']} after {c['returns']} actions")
     for name, text in results["scenarios"].items():
         lines.append(f"  {name}: {text}")
+    if (verdict := selection_text(results.get("selection", {}))) is not None:
+        lines.append(f"  model selection: {verdict}")
     return "\n".join(lines)
 
 

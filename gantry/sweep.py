@@ -7,7 +7,7 @@ A sweep file (TOML) names the points::
     [train]                   # every point's values (gantry-train's options)
     approach = "adjusted"
     preset = "fast"
-    episodes = 600            # or minutes = 3 (wall clock: results then vary by machine)
+    episodes = 600            # or actions = 150000, or minutes = 3 (wall clock: varies by machine)
     [train.dqn]               # any DQNConfig field (gantry-train --set)
     learning_rate = 0.001
     [grid]                    # lists: every combination
@@ -67,6 +67,7 @@ OPTIONS: dict[str, type] = {
     "double_dqn": bool,
     "episodes": int,
     "minutes": float,
+    "actions": int,
 }
 CHOICES = {
     "approach": APPROACHES,
@@ -74,6 +75,7 @@ CHOICES = {
     "learner": ("dqn", "tabular"),
     "select": ("review", "evaluate"),
 }
+BUDGETS = ("episodes", "minutes", "actions")
 NAME_ORDER = ("approach", "cell", "preset", "learner", "crm", "select", "double_dqn")
 TOP = {"name", "train", "grid", "points", "evaluate"}
 #: Two-sided 95 % quantiles of Student's t for 1-30 degrees of freedom.
@@ -251,18 +253,22 @@ def _values(table: Any, where: str, folder: Path) -> dict[str, Any]:
 
 
 def _complete(values: dict[str, Any], where: str) -> None:
-    from rl.dqn import PRESETS
+    from gantry.presets import check_preset
 
     approach = values.setdefault("approach", "adjusted")
-    preset = values.get("preset", "thesis")
-    if preset not in PRESETS[approach]:
+    if (problem := check_preset(approach, values.get("preset", "thesis"))) is not None:
+        raise SweepError(f"{where}: {problem}")
+    given = sum(b in values for b in BUDGETS)
+    if given > 1 or (given == 0 and values.get("preset") != "auto"):
         raise SweepError(
-            f"{where}: preset: {preset!r} is not one of the {approach} approach's: "
-            f"{', '.join(PRESETS[approach])}"
+            f"{where}: needs exactly one budget: episodes, minutes or actions "
+            "(preset auto: at most one)"
         )
-    if ("episodes" in values) == ("minutes" in values):
-        raise SweepError(f"{where}: needs exactly one budget, episodes or minutes")
-    if values.get("episodes", 1) < 1 or not 0 < values.get("minutes", 1) < math.inf:
+    if (
+        values.get("episodes", 1) < 1
+        or values.get("actions", 1) < 1
+        or not 0 < values.get("minutes", 1) < math.inf
+    ):
         raise SweepError(f"{where}: the budget must be positive")
     if values.get("seed", 0) < 0:
         raise SweepError(f"{where}: seed: must be non-negative")
@@ -280,7 +286,7 @@ def _name(values: dict[str, Any]) -> str:
             parts.append(f"{key}-{_slug(value)}")
     for field, value in sorted(values.get("dqn", {}).items()):
         parts.append(f"{field}-{_slug(value)}")
-    for key in ("episodes", "minutes", "seed"):
+    for key in (*BUDGETS, "seed"):
         if key in values:
             parts.append(f"{key}-{_slug(values[key])}")
     return "__".join(parts)
@@ -316,7 +322,8 @@ def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) ->
             if not status.get("trained"):
                 argv = Point(out.name, point).argv(out)
                 if (out / "settings.json").exists():  # interrupted: continue it
-                    budget = ["--episodes", str(point["episodes"])] if "episodes" in point else []
+                    # the point's own budget, whichever it is
+                    budget = next(([f"--{b}", str(point[b])] for b in BUDGETS if b in point), [])
                     argv = ["--resume", *budget, "--out", str(out)]
                     print(f"== resuming {out.name}", flush=True)
                 code = _code(train_main, argv)

@@ -15,7 +15,7 @@ import math
 import random
 import signal
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -100,6 +100,33 @@ class DQNConfig:
     #: Record the Q-values of the probe states every this many episodes (the thesis's
     #: Fig. 9.10-9.12 take every 25th episode).
     probe_every: int = 25
+    #: > 0: at most this many experiences per action, the real machine state's and
+    #: others drawn at random (RewardMachineEnv's ``crm_samples``); 0: every
+    #: non-terminal state's (the thesis).
+    crm_samples: int = 0
+    #: When exploring, take the Trainer's ``guide`` policy's action (a dispatching
+    #: rule, say) with this probability instead of a uniformly random one, so that the
+    #: memory holds the rule's experiences from the start. 0: random only (the thesis).
+    guide_probability: float = 0.0
+    #: > 0: learn from the guide's demonstrations too: every real experience is
+    #: labelled with the guide's action in its state, and the loss adds this weight
+    #: times DQfD's large-margin loss (rl.mlp), so that the network starts from the
+    #: guide's choices and leaves them only where the TD targets say it pays.
+    demonstration_weight: float = 0.0
+    demonstration_margin: float = 0.8
+    #: > 0: the demonstration weight falls linearly to ``demonstration_final`` over
+    #: this many actions (a greedy-cloned start that the TD targets then take over,
+    #: held near the guide by what is left); 0: it stays.
+    demonstration_decay_actions: int = 0
+    demonstration_final: float = 0.0
+    #: > 0: this many actions in a row without a positive reward are a livelock: the
+    #: episode ends there (truncated) and the real experience of its last action is
+    #: stored as terminal, worth its reward alone, as an endless loop without reward
+    #: is worth nothing. 0: no guard.
+    livelock_actions: int = 0
+    #: > 0: training ends with the episode in which the run's actions reach this (a
+    #: budget that, unlike wall clock, gives the same model on any machine).
+    actions: int = 0
 
     @staticmethod
     def preset(approach: Approach, variant: str = "thesis") -> DQNConfig:
@@ -133,7 +160,7 @@ class DQNConfig:
 
 
 #: What a run fixes itself and an override may not set.
-NOT_OVERRIDDEN = ("approach", "episodes", "seed")
+NOT_OVERRIDDEN = ("approach", "episodes", "seed", "actions")
 
 
 def override_value(field: str, value: object) -> object:
@@ -186,10 +213,16 @@ class Trainer:
         throughput: Callable[[list[dict[str, Any]], float], float] | None = None,
         probes: Mapping[str, NDArray[np.float32]] | None = None,
         review_env: gym.Env[Any, int] | None = None,
+        guide: Guide | None = None,
+        reference: Sequence[float] | None = None,
     ) -> None:
         """``probes``: named network inputs whose Q-values the metrics record every
         ``config.probe_every`` episodes. ``review_env``: where ``select="evaluate"``
-        plays the greedy policy (default ``env``; its observations must match)."""
+        plays the greedy policy (default ``env``; its observations must match).
+        ``guide(env, info)``: the action exploration takes with probability
+        ``config.guide_probability``. ``reference``: a policy's throughput on each
+        review episode (``review_seeds``), which each review is paired against; the
+        kept model's paired difference goes to ``selection.json``."""
         self.env, self.config, self.out = env, config, Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         # A write killed halfway leaves its temporary file (the target stays whole).
@@ -197,6 +230,14 @@ class Trainer:
             stale.unlink()
         self.throughput = throughput or _default_throughput
         self.review_env = review_env or env
+        _check_schedule(config)
+        if (config.guide_probability or config.demonstration_weight) and guide is None:
+            raise ValueError("guide_probability or demonstration_weight > 0 needs a guide policy")
+        self.guide = guide
+        if config.crm_samples:
+            if not isinstance(env, RewardMachineEnv):
+                raise ValueError("crm_samples needs a reward machine: not the basic approach")
+            env.sample_counterfactuals(config.crm_samples)
         self.rng = random.Random(config.seed)
         self.np_rng = np.random.default_rng(config.seed)
         space = env.observation_space
@@ -240,7 +281,15 @@ class Trainer:
         self.first_fill_recorded = False
         self.stop_requested = False
         self.interrupted = False  # stopped by a signal, not by its budget
-        self._review_seeds = episode_seeds("review", config.review_episodes)
+        self._review_seeds = review_seeds(config.review_episodes)
+        if reference is not None and len(reference) != len(self._review_seeds):
+            raise ValueError(
+                f"reference: {len(reference)} throughputs for {len(self._review_seeds)} "
+                "review episodes"
+            )
+        self.reference = None if reference is None else [float(x) for x in reference]
+        #: The kept model's review against the reference (see :meth:`selection`).
+        self.kept: dict[str, Any] | None = None
 
     # ------------------------------------------------------------------ the learner
     # What a learner other than the DQN (rl.qlearning.TabularTrainer) replaces.
@@ -322,10 +371,17 @@ class Trainer:
         return np.ones(self.n_actions, dtype=bool)
 
     def act(
-        self, obs: np.ndarray[Any, Any], mask: np.ndarray[Any, Any], greedy: bool = False
+        self,
+        obs: np.ndarray[Any, Any],
+        mask: np.ndarray[Any, Any],
+        greedy: bool = False,
+        info: dict[str, Any] | None = None,
     ) -> int:
         allowed = np.flatnonzero(mask)
         if not greedy and self.rng.random() < self.epsilon:
+            p = self.config.guide_probability
+            if p and self.guide is not None and self.rng.random() < p:
+                return self.guide(self.env, info or {})
             return int(allowed[self.rng.randrange(len(allowed))])
         q = self.q_values(np.asarray(obs, np.float32)[None])[0]
         return int(np.argmax(np.where(mask, q, -np.inf)))
@@ -363,8 +419,16 @@ class Trainer:
         gamma = np.float32(c.gamma)
         discount = np.power(gamma, batch["durations"]) if c.time_discount else gamma
         target = batch["rewards"] + np.where(batch["terminals"], 0.0, discount * best)
+        weight = self.demonstration_weight()
         return self.gradients.loss_and_backward(
-            self.q, batch["inputs"], batch["actions"], target.astype(np.float32), c.loss
+            self.q,
+            batch["inputs"],
+            batch["actions"],
+            target.astype(np.float32),
+            c.loss,
+            experts=batch["experts"] if weight else None,
+            margin=c.demonstration_margin,
+            weight=weight,
         )
 
     def remember(
@@ -375,25 +439,37 @@ class Trainer:
         next_obs: np.ndarray[Any, Any],
         info: dict[str, Any],
         terminated: bool,
+        cut: bool = False,
+        expert: int = -1,
     ) -> int:
-        """Store the step's experiences; returns how many."""
+        """Store the step's experiences; returns how many. ``cut``: the livelock guard
+        ended the episode here, so the real experience is terminal; ``expert``: the
+        guide's action in the real state (-1: none)."""
         if self.config.approach == "basic":
             self.memory.add(
                 obs,
                 action,
                 reward,
                 next_obs,
-                terminated,
+                terminated or cut,
                 float(info.get("duration", 1.0)),
                 np.asarray(info["action_mask"], bool) if "action_mask" in info else None,
+                expert,
             )
             return 1
-        rows = self.experience_rows(info)
-        self.memory.add_many(*rows)
+        rows = self.experience_rows(info, cut)
+        experts = None
+        if expert >= 0:
+            assert isinstance(self.env, RewardMachineEnv)
+            real = self.env.machine_index[info["rm_state"]]
+            experts = np.where([e.machine == real for e in info["experiences"]], expert, -1).astype(
+                np.int64
+            )
+        self.memory.add_many(*rows, experts)
         return len(rows[1])
 
     def experience_rows(
-        self, info: dict[str, Any]
+        self, info: dict[str, Any], cut: bool = False
     ) -> tuple[
         NDArray[np.float32],
         NDArray[np.int64],
@@ -403,12 +479,16 @@ class Trainer:
         NDArray[np.float32],
     ]:
         """A step's counterfactual experiences as network inputs: inputs, actions,
-        rewards, next inputs (zeros where terminal), terminal flags, durations."""
+        rewards, next inputs (zeros where terminal), terminal flags, durations; with
+        ``cut``, the real machine state's experience is terminal."""
         experiences = info["experiences"]
         one_hot = self._one_hot
         machines = np.fromiter((e.machine for e in experiences), np.int64)
         next_machines = np.fromiter((e.next_machine for e in experiences), np.int64)
         terminal = np.fromiter((e.terminal for e in experiences), np.bool_)
+        if cut:
+            assert isinstance(self.env, RewardMachineEnv)
+            terminal |= machines == self.env.machine_index[info["rm_state"]]
         inputs = np.hstack([np.stack([e.observation for e in experiences]), one_hot[machines]])
         next_inputs = np.hstack(
             [np.stack([e.next_observation for e in experiences]), one_hot[next_machines]]
@@ -432,9 +512,26 @@ class Trainer:
     # ------------------------------------------------------------------ selection
     def review_score(self) -> float:
         """Mean throughput of the greedy online policy on the fixed review episodes."""
-        return float(
-            np.mean([self.greedy_throughput(self.review_env, seed) for seed in self._review_seeds])
-        )
+        return float(np.mean(self.review_throughputs()))
+
+    def review_throughputs(self) -> list[float]:
+        """The greedy online policy's throughput on each fixed review episode."""
+        return [self.greedy_throughput(self.review_env, seed) for seed in self._review_seeds]
+
+    def selection(self) -> dict[str, Any]:
+        """How the kept application model did on the review episodes against the
+        reference, paired: ``beats_reference`` when the mean difference exceeds twice
+        its standard error. With a reference, ``application_score`` is that lower end
+        (mean - 2 se), which selection maximises; else the mean review throughput."""
+        result: dict[str, Any] = {
+            "select": self.config.select,
+            "review_episodes": len(self._review_seeds),
+            "application_score": self.application_score,
+            "reference": self.reference is not None,
+        }
+        if self.kept is not None:
+            result.update(self.kept)
+        return result
 
     def greedy_throughput(self, env: gym.Env[Any, int], seed: int) -> float:
         """The throughput of one episode of ``env`` (its observations must match the
@@ -458,15 +555,22 @@ class Trainer:
         obs, info = self.env.reset(seed=episode_seed("training", self.episode, c.seed))
         mask = self._mask(info)
         total = duration = 0.0
-        steps = experiences = errors = 0
+        steps = experiences = errors = livelocks = since_reward = 0
         infos: list[dict[str, Any]] = []
         losses: list[float] = []
         done = False
+        demonstrate = bool(self.demonstration_weight()) and self.guide is not None
         while not done:
-            action = self.act(obs, mask)
+            expert = self.guide(self.env, info) if demonstrate else -1  # type: ignore[misc]
+            action = self.act(obs, mask, info=info)
             next_obs, raw_reward, terminated, truncated, info = self.env.step(action)
             reward = float(raw_reward)
-            experiences += self.remember(obs, action, reward, next_obs, info, terminated)
+            since_reward = 0 if reward > 0 else since_reward + 1
+            cut = 0 < c.livelock_actions <= since_reward and not (terminated or truncated)
+            experiences += self.remember(
+                obs, action, reward, next_obs, info, terminated, cut, expert
+            )
+            livelocks += cut
             loss = self.learn()
             if loss is not None:
                 losses.append(loss)
@@ -480,7 +584,7 @@ class Trainer:
             errors += info.get("error") is not None
             steps += 1
             infos.append({"delivered": info.get("delivered", False)})
-            obs, mask, done = next_obs, self._mask(info), terminated or truncated
+            obs, mask, done = next_obs, self._mask(info), terminated or truncated or cut
         self.actions_total += steps
         score = self.throughput(infos, duration)
         self.review.append(score)
@@ -493,11 +597,24 @@ class Trainer:
             if c.select == "review":
                 review_score = float(np.mean(self.review))
             self.review = []
+        paired: dict[str, Any] | None = None
+        selection_score = review_score
         if c.select == "evaluate" and (self.episode + 1) % c.select_every == 0:
-            review_score = self.review_score()
-        if review_score is not None and review_score > self.application_score:
+            scores = self.review_throughputs()
+            review_score = selection_score = float(np.mean(scores))
+            if self.reference is not None:
+                # paired against the reference, a model is kept by the lower end of its
+                # difference (mean - 2 se): one that collapses on some episodes loses
+                paired = paired_difference(scores, self.reference)
+                selection_score = paired["difference"] - 2 * paired["standard_error"]
+        if selection_score is not None and selection_score > self.application_score:
             self.keep_application()
-            self.application_score, app_updated = review_score, True
+            self.application_score, app_updated = selection_score, True
+            self.kept = {
+                "kept_episode": self.episode,
+                "kept_actions": self.actions_total,
+                **(paired or {}),
+            }
         record: dict[str, Any] = {
             "episode": self.episode,
             "throughput": score,
@@ -505,6 +622,7 @@ class Trainer:
             "duration": duration,
             "steps": steps,
             "errors": errors,
+            "livelock": bool(livelocks),
             "actions_total": self.actions_total,
             "experiences_total": self.experiences_total,
             "memory_fills": self.memory_fills,
@@ -517,6 +635,8 @@ class Trainer:
         }
         if c.select == "evaluate" and review_score is not None:
             record["review_throughput"] = review_score
+        if paired is not None:
+            record["review_against_reference"] = paired["difference"]
         if isinstance(self.env, RewardMachineEnv):
             record["machine_states_visited"] = sorted(set(self.env.trace))
         if self.probes and self.episode % c.probe_every == 0:
@@ -541,7 +661,8 @@ class Trainer:
         """Train until ``episodes`` in all (default: the config's); Ctrl-C or SIGTERM
         stops after the current episode with a checkpoint (a second one aborts at once,
         as KeyboardInterrupt; the last checkpoint stays whole)."""
-        goal = self.config.episodes if episodes is None else episodes
+        c = self.config
+        goal = c.episodes if episodes is None else episodes
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
         def request_stop(signum: int, frame: object) -> None:
@@ -559,7 +680,7 @@ class Trainer:
         try:
             last_save = time.monotonic()
             with (self.out / "metrics.jsonl").open("a", encoding="utf-8") as log:
-                while self.episode < goal and not self.stop_requested:
+                while self.episode < goal and not self.stop_requested and not self.spent():
                     record = self.run_episode()
                     log.write(json.dumps(record) + "\n")
                     log.flush()
@@ -569,7 +690,7 @@ class Trainer:
                         self.episode % self.config.checkpoint_every == 0
                         and time.monotonic() - last_save >= self.config.checkpoint_min_seconds
                     )
-                    if due or self.episode == goal:
+                    if due or self.episode == goal or self.spent():
                         self.save()
                         last_save = time.monotonic()
             if self.stop_requested:
@@ -578,6 +699,18 @@ class Trainer:
         finally:
             for s, handler in previous.items():
                 signal.signal(s, handler)
+
+    def demonstration_weight(self) -> float:
+        """The large-margin loss's weight now (``demonstration_decay_actions``)."""
+        c = self.config
+        if not c.demonstration_decay_actions:
+            return c.demonstration_weight
+        done = min(1.0, self.actions_total / c.demonstration_decay_actions)
+        return c.demonstration_weight + done * (c.demonstration_final - c.demonstration_weight)
+
+    def spent(self) -> bool:
+        """The action budget (``config.actions``) is used up."""
+        return 0 < self.config.actions <= self.actions_total
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:
@@ -590,6 +723,7 @@ class Trainer:
             "actions_total": self.actions_total,
             "review": list(self.review),
             "application_score": self.application_score,
+            "kept": self.kept,
             "first_failure_episode": self.first_failure_episode,
             "first_fill_recorded": self.first_fill_recorded,
             "random": self.rng.getstate(),
@@ -600,6 +734,9 @@ class Trainer:
         path = self.out / "checkpoint.pt"
         save_atomic(self.state_dict(), path)
         self.save_application()
+        tmp = self.out / "selection.json.tmp"
+        tmp.write_text(json.dumps(self.selection(), indent=2), encoding="utf-8")
+        tmp.replace(self.out / "selection.json")
         return path
 
     def resume(self) -> None:
@@ -615,6 +752,7 @@ class Trainer:
         self.epsilon, self.episode = state["epsilon"], state["episode"]
         self.actions_total, self.review = state["actions_total"], list(state["review"])
         self.application_score = state["application_score"]
+        self.kept = state.get("kept")
         self.first_failure_episode = state["first_failure_episode"]
         self.first_fill_recorded = state["first_fill_recorded"]
         self.rng.setstate(state["random"])
@@ -653,6 +791,43 @@ class Trainer:
                     f"({line[:40]!r}); the log before the checkpoint is damaged"
                 )
         return lines
+
+
+Guide = Callable[[gym.Env[Any, int], dict[str, Any]], int]
+
+
+def review_seeds(n: int) -> list[int]:
+    """The seeds of the ``n`` review episodes model selection plays (a stream of
+    their own, disjoint from training, validation and long runs)."""
+    return episode_seeds("review", n)
+
+
+def paired_difference(scores: Sequence[float], reference: Sequence[float]) -> dict[str, Any]:
+    """``scores - reference`` episode by episode: mean, standard error, wins, and
+    whether the mean exceeds twice its standard error."""
+    d = np.asarray(scores, float) - np.asarray(reference, float)
+    se = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else math.inf
+    mean = float(d.mean())
+    return {
+        "difference": mean,
+        "standard_error": se,
+        "wins": int((d > 0).sum()),
+        "losses": int((d < 0).sum()),
+        "beats_reference": bool(mean > 2 * se),
+    }
+
+
+def _check_schedule(c: DQNConfig) -> None:
+    """The new fields' ranges (ValueError names the field)."""
+    for name in ("crm_samples", "livelock_actions", "actions", "demonstration_decay_actions"):
+        value = getattr(c, name)
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            raise ValueError(f"{name} must be a non-negative integer, not {value!r}")
+    if not 0 <= c.guide_probability <= 1:
+        raise ValueError(f"guide_probability must be in [0, 1], not {c.guide_probability}")
+    for name in ("demonstration_weight", "demonstration_margin", "demonstration_final"):
+        if not 0 <= getattr(c, name) < math.inf:
+            raise ValueError(f"{name} must be a non-negative number, not {getattr(c, name)}")
 
 
 def _default_throughput(infos: list[dict[str, Any]], duration: float) -> float:

@@ -173,8 +173,14 @@ class Gradients:
         actions: NDArray[np.int64],
         target: Array,
         loss: Loss = "mse",
+        experts: NDArray[np.int64] | None = None,
+        margin: float = 0.8,
+        weight: float = 1.0,
     ) -> float:
-        """Mean loss between Q(inputs, actions) and ``target``; fills :attr:`flat`."""
+        """Mean loss between Q(inputs, actions) and ``target``; fills :attr:`flat`.
+        With ``experts`` (an action per row, -1 where none), plus ``weight`` times the
+        large-margin loss of learning from demonstrations (DQfD, Hester et al. 2018):
+        max_a [Q(s, a) + margin·(a ≠ a_E)] − Q(s, a_E) on the rows that have one."""
         n = len(actions)
         activations: list[Array] = []
         h = net.forward(inputs, activations)
@@ -188,6 +194,8 @@ class Gradients:
             a = np.abs(diff)
             value = float(np.where(a < 1.0, 0.5 * diff * diff, a - 0.5).sum()) / n
             g[rows, actions] = np.clip(diff, -1.0, 1.0) * np.float32(1.0 / n)
+        if experts is not None and weight:
+            value += self._margin(h, g, experts, margin, weight)
         ones = self._ones if len(self._ones) == n else np.ones(n, np.float32)
         self._ones = ones
         for i in range(len(net.weights) - 1, -1, -1):
@@ -197,6 +205,23 @@ class Gradients:
                 g = g @ net.weights[i]
                 if self.layout.relu[i - 1]:
                     g *= activations[i] > 0
+        return value
+
+    @staticmethod
+    def _margin(h: Array, g: Array, experts: NDArray[np.int64], margin: float, w: float) -> float:
+        """The large-margin term's mean over the batch; adds its gradient to ``g``."""
+        n = len(h)
+        rows = np.flatnonzero(experts >= 0)
+        if not len(rows):
+            return 0.0
+        expert = experts[rows]
+        at = np.arange(len(rows))
+        shifted = h[rows] + np.float32(margin)
+        shifted[at, expert] -= np.float32(margin)
+        best = shifted.argmax(axis=1)
+        value = float((shifted[at, best] - h[rows, expert]).sum()) * w / n
+        np.add.at(g, (rows, best), np.float32(w / n))
+        np.add.at(g, (rows, expert), np.float32(-w / n))
         return value
 
 

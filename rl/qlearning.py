@@ -162,6 +162,8 @@ class TabularTrainer(Trainer):
         next_obs: NDArray[Any],
         info: dict[str, Any],
         terminated: bool,
+        cut: bool = False,
+        expert: int = -1,
     ) -> int:
         c = self.config
         if c.approach == "basic":
@@ -170,11 +172,11 @@ class TabularTrainer(Trainer):
                 np.array([action]),
                 np.array([reward], np.float32),
                 np.asarray(next_obs, np.float32)[None],
-                np.array([terminated]),
+                np.array([terminated or cut]),
                 np.array([float(info.get("duration", 1.0))], np.float32),
             )
         else:
-            rows = self.experience_rows(info)
+            rows = self.experience_rows(info, cut)
         for x, a, r, nx, terminal, d in zip(*rows, strict=True):
             target = float(r)
             if not terminal:

@@ -9,8 +9,9 @@ from numpy.typing import NDArray
 
 
 class ReplayMemory:
-    """Inputs, actions, rewards, next inputs, terminal flags, durations and (for the
-    masked baseline) the next state's action mask."""
+    """Inputs, actions, rewards, next inputs, terminal flags, durations, (for the
+    masked baseline) the next state's action mask and (for learning from
+    demonstrations) the demonstrator's action in the input's state, -1 where none."""
 
     def __init__(self, capacity: int, input_size: int, n_actions: int) -> None:
         if capacity < 1:
@@ -28,6 +29,7 @@ class ReplayMemory:
         self.durations = self.rows[:, 2 * n + 3]
         self.durations[:] = 1.0
         self.next_masks = np.ones((capacity, n_actions), np.bool_)
+        self.experts = np.full(capacity, -1, np.int64)
         self._n = n
         self.position = 0
         self.size = 0
@@ -43,8 +45,10 @@ class ReplayMemory:
         terminal: bool,
         duration: float,
         next_mask: NDArray[Any] | None = None,
+        expert: int = -1,
     ) -> None:
         i = self.position
+        self.experts[i] = expert
         self.inputs[i] = inputs
         self.actions[i] = action
         self.rewards[i] = reward
@@ -67,6 +71,7 @@ class ReplayMemory:
         next_inputs: NDArray[np.float32],
         terminals: NDArray[np.bool_],
         durations: NDArray[np.float32],
+        experts: NDArray[np.int64] | None = None,
     ) -> None:
         """Add ``len(actions)`` experiences at once (rows in order, as ``add`` would)."""
         k = len(actions)
@@ -83,6 +88,7 @@ class ReplayMemory:
             self.next_inputs[lo:hi] = next_inputs[src]
             self.terminals[lo:hi] = terminals[src]
             self.durations[lo:hi] = durations[src]
+            self.experts[lo:hi] = -1 if experts is None else experts[src]
         self.position = (i + k) % self.capacity
         self.size = min(self.size + k, self.capacity)
         self.added += k
@@ -103,6 +109,7 @@ class ReplayMemory:
             "next_inputs": rows[:, n : 2 * n],
             "terminals": rows[:, 2 * n + 2] > 0.5,
             "durations": rows[:, 2 * n + 3],
+            "experts": self.experts[index],
         }
         if masks:
             batch["next_masks"] = self.next_masks[index]
@@ -114,6 +121,7 @@ class ReplayMemory:
             "capacity": self.capacity,
             "rows": self.rows[:n].copy(),
             "next_masks": self.next_masks[:n].copy(),
+            "experts": self.experts[:n].copy(),
             "position": self.position,
             "size": self.size,
             "filled_count": self.filled_count,
@@ -129,6 +137,8 @@ class ReplayMemory:
             )
         self.rows[:n] = state["rows"][:n]
         self.next_masks[:n] = state["next_masks"][:n]
+        # checkpoints from before demonstrations hold none
+        self.experts[:n] = state["experts"][:n] if "experts" in state else -1
         self.position, self.size = state["position"], n
         self.filled_count, self.added = state["filled_count"], state["added"]
 

@@ -65,6 +65,9 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
     ``rm_terminal`` and, with ``crm`` set, ``experiences``: one per non-terminal machine
     state, the real one included, with ``crm="thesis"`` on the observed next state and
     with ``crm="exact"`` on the next state that really follows (needs ``exact``).
+    ``crm_samples`` > 0 caps them: the real machine state's experience and
+    ``crm_samples - 1`` other states drawn at random (seeded by ``reset(seed=...)``), so
+    that a step's cost no longer grows with the machine.
     ``state_of(obs, info)`` gives the state L reads (default: the observation).
     """
 
@@ -78,6 +81,7 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         crm: CRMSource | None = None,
         exact: ExactCounterfactuals | None = None,
         state_of: StateOf | None = None,
+        crm_samples: int = 0,
     ) -> None:
         super().__init__(env)
         if mode not in ("adjusted", "original"):
@@ -98,6 +102,9 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         self.exact = exact
         self.state_of = state_of or _state_from_observation
         self.machine_states = machine.non_terminal
+        self.crm_samples = 0
+        self._crm_rng = np.random.default_rng(0)
+        self.sample_counterfactuals(crm_samples)
         self.machine_index = {u: i for i, u in enumerate(self.machine_states)}
         k = len(self.machine_states)
         self.observation_space = gym.spaces.Box(
@@ -112,6 +119,12 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         self.trace: list[str] = []
         self.passed_terminal = 0
 
+    def sample_counterfactuals(self, samples: int) -> None:
+        """At most ``samples`` experiences per step (0: one per non-terminal state)."""
+        if not isinstance(samples, int) or isinstance(samples, bool) or samples < 0:
+            raise ValueError(f"crm_samples must be a non-negative integer, not {samples!r}")
+        self.crm_samples = samples
+
     def observation_of(self, env_obs: Any, u: str) -> NDArray[np.float32]:
         """The environment's observation and the one-hot of ``u`` (zeros for u in F)."""
         index = self.machine_index.get(u)
@@ -122,6 +135,8 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
+        if seed is not None:
+            self._crm_rng = np.random.default_rng(seed)
         self.u = self.machine.initial
         self._state = self.state_of(obs, info)
         self._env_obs = np.asarray(obs, dtype=np.float32)
@@ -175,7 +190,7 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         if self.crm is not None:
             assert env_obs is not None
             info["experiences"] = self._experiences(
-                s, env_obs, action, s_next, next_env_obs, duration, snapshot
+                s, env_obs, action, s_next, next_env_obs, duration, snapshot, self._sampled(u)
             )
         self.u = next_u
         self._state, self._env_obs = s_next, next_env_obs
@@ -191,9 +206,12 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         next_env_obs: NDArray[np.float32],
         duration: float,
         snapshot: object,
+        states: list[int] | None = None,
     ) -> list[Experience]:
+        """The experiences of the machine states ``states`` (indices; default all)."""
         result = []
-        for i, u in enumerate(self.machine_states):
+        for i in range(len(self.machine_states)) if states is None else states:
+            u = self.machine_states[i]
             obs_u, s_u, duration_u = next_env_obs, s_next, duration
             if self.crm == "exact":
                 assert self.exact is not None
@@ -216,6 +234,16 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
                 )
             )
         return result
+
+    def _sampled(self, u: str) -> list[int] | None:
+        """The machine states whose experiences a step records: all, or with
+        ``crm_samples`` the real one first and others drawn without replacement."""
+        k = len(self.machine_states)
+        if not self.crm_samples or self.crm_samples >= k or u not in self.machine_index:
+            return None
+        real = self.machine_index[u]
+        others = self._crm_rng.choice(k - 1, size=self.crm_samples - 1, replace=False)
+        return [real, *(int(j) + int(j >= real) for j in others)]
 
     def real_experience(
         self,

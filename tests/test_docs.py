@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -91,6 +92,8 @@ def test_command_lines_are_true(doc: str, words: list[str], tmp_path: Path) -> N
     missing = sorted(f for f in flags if f not in usage)
     assert not missing, f"{doc}: {' '.join(words)}: {name} has no {missing}"
     if name in ("rm-check", "rm-render") and not any("|" in w or "..." in w for w in words):
+        if any(w.endswith(".svg") for w in words) and shutil.which("dot") is None:
+            pytest.skip("drawing an SVG needs Graphviz's dot: apt-get install graphviz")
         args = [str(ROOT / w) if (ROOT / w).is_file() else w for w in words[1:]]
         args = [str(tmp_path / Path(a).name) if a.endswith(".svg") else a for a in args]
         result = subprocess.run(

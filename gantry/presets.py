@@ -1,0 +1,101 @@
+"""``--preset auto``: training settings that follow from the cell, and the greedy rule
+as the guide and the yardstick of every run.
+
+The rule (docs/results.md, "A preset for any cell"), measured on the cell itself with
+the greedy dispatching rule on the first review episode:
+
+- ``A``: greedy's actions per delivered part; ``A0``: the same on the thesis's cell.
+- ε falls linearly over ``30,000 · max(1, A / A0)`` actions (the ``fast`` preset's
+  30,000 on the thesis's cell), and exploration follows the greedy rule half of the
+  time, so that the memory holds good experiences from the first episode; and every
+  real experience is labelled with greedy's action, which the network learns with
+  DQfD's large-margin loss (margin 0.8), its weight falling from 1 to 0 over twice
+  the exploration's length: a greedy-cloned start that the TD targets take over.
+- At most 9 experiences per action (the thesis's cell has 9 machine states): the real
+  one and 8 others drawn at random, whatever the size of the machine.
+- A livelock is ``max(20, 4 · A)`` actions without a positive reward.
+- Model selection plays 20 review episodes every 10 episodes, each paired against
+  greedy on the same episodes.
+- Without ``--episodes``, ``--minutes`` or ``--actions``, the budget is five times
+  the exploration's length in actions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from typing import Any
+
+import gymnasium as gym
+
+from gantry.config import CellConfig
+from gantry.env import GantryEnv
+from gantry.evaluation import Baseline, cell_of, play
+from gantry.policies import GreedyPolicy
+from rl.dqn import FAST, PRESETS, DQNConfig, review_seeds
+
+#: Each approach's presets: rl's thesis presets and ``auto``.
+PRESET_NAMES: dict[str, tuple[str, ...]] = {a: (*p, "auto") for a, p in PRESETS.items()}
+#: The fast preset's exploration on the thesis's cell, in actions.
+BASE_EXPLORATION = 30_000
+#: At most this many experiences per action (the thesis's cell's machine states).
+MAX_EXPERIENCES = 9
+GUIDE_PROBABILITY = 0.5
+REVIEW_EPISODES = 20
+
+
+def check_preset(approach: str, preset: str) -> str | None:
+    """Why ``preset`` is not one of ``approach``'s, or None."""
+    if preset in PRESET_NAMES.get(approach, ()):
+        return None
+    return (
+        f"preset {preset!r} is not one of the {approach} approach's: "
+        f"{', '.join(PRESET_NAMES.get(approach, ()))}"
+    )
+
+
+@functools.cache
+def actions_per_part(cell: CellConfig) -> float:
+    """Greedy's actions per delivered part on the first review episode of ``cell``."""
+    result = play(Baseline("greedy", cell), cell, review_seeds(1)[0])
+    return result.actions / max(result.delivered, 1)
+
+
+def auto_config(approach: str, cell: CellConfig) -> DQNConfig:
+    """``--preset auto`` for ``approach`` on ``cell`` (the rule in the module's text)."""
+    a = actions_per_part(cell)
+    scale = max(1.0, a / actions_per_part(CellConfig()))
+    exploration = int(round(BASE_EXPLORATION * scale, -3))
+    settings: dict[str, Any] = {
+        "approach": approach,
+        "epsilon_decay_actions": exploration,
+        "guide_probability": GUIDE_PROBABILITY,
+        "demonstration_weight": 1.0,
+        "demonstration_decay_actions": 2 * exploration,
+        "livelock_actions": max(20, math.ceil(4 * a)),
+        "review_episodes": REVIEW_EPISODES,
+    }
+    if approach == "basic":
+        settings["mask"] = "neg-inf"
+    else:
+        settings["crm_samples"] = MAX_EXPERIENCES
+    return dataclasses.replace(FAST, **settings)
+
+
+def auto_budget(config: DQNConfig) -> int:
+    """The auto preset's default budget in actions."""
+    return 5 * config.epsilon_decay_actions
+
+
+def greedy_guide(env: gym.Env[Any, int], info: dict[str, Any]) -> int:
+    """The greedy rule's action in the cell behind ``env`` (exploration's guide)."""
+    return GreedyPolicy()(cell_of(env))
+
+
+def greedy_reference(cell: CellConfig, episodes: int) -> list[float]:
+    """Greedy's throughput on each of the ``episodes`` review episodes, through the
+    evaluation's code path (the review env resets the same cell with the same seeds)."""
+    greedy = Baseline("greedy", cell)
+    env = GantryEnv(cell)
+    return [play(greedy, cell, seed, env).throughput for seed in review_seeds(episodes)]

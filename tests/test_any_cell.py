@@ -1,0 +1,390 @@
+"""Learning on any cell (docs/results.md, "A preset for any cell"): the action budget,
+counterfactual sampling, the greedy guide, the livelock guard, the kept-model rule and
+``--preset auto``."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from gantry import CellConfig
+from gantry.cellfile import load_cell
+from gantry.experiments import make_env, selection_text, train_main
+from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
+from rl import DQNConfig, RewardMachineEnv, Trainer
+from rl.dqn import paired_difference, review_seeds
+
+
+def small(**kw: Any) -> DQNConfig:
+    base: dict[str, Any] = dict(
+        episodes=10**6,
+        memory_size=3000,
+        min_replay=300,
+        batch_size=32,
+        target_update_episodes=2,
+        epsilon_decay_actions=2000,
+        seed=5,
+    )
+    base.update(kw)
+    return DQNConfig(**base)
+
+
+def records(out: Path) -> list[dict[str, Any]]:
+    rows = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines()]
+    for row in rows:
+        row.pop("wall_seconds")
+    return rows
+
+
+# ---------------------------------------------------------------- the action budget
+
+
+def test_an_action_budget_ends_with_the_episode_that_reaches_it(tmp_path: Path) -> None:
+    trainer = Trainer(make_env("adjusted"), small(actions=700), tmp_path)
+    trainer.train()
+    rows = records(tmp_path)
+    assert rows[-1]["actions_total"] >= 700 > rows[-2]["actions_total"]
+    assert trainer.actions_total == rows[-1]["actions_total"]
+    assert (tmp_path / "checkpoint.pt").exists() and (tmp_path / "selection.json").exists()
+
+
+def test_the_same_seed_and_action_budget_give_the_same_model_twice(tmp_path: Path) -> None:
+    import torch
+
+    config = small(actions=900, crm_samples=4, guide_probability=0.5, livelock_actions=30)
+    for name in ("a", "b"):
+        Trainer(make_env("adjusted"), config, tmp_path / name, guide=greedy_guide).train()
+    assert records(tmp_path / "a") == records(tmp_path / "b")
+    a = torch.load(tmp_path / "a" / "application_model.pt")
+    b = torch.load(tmp_path / "b" / "application_model.pt")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+# ---------------------------------------------------------------- sampled counterfactuals
+
+
+def test_sampled_counterfactuals_hold_the_real_state_and_distinct_others() -> None:
+    env = make_env("adjusted", "thesis", load_cell("flow-shop"))
+    assert isinstance(env, RewardMachineEnv)
+    env.sample_counterfactuals(5)
+    env.reset(seed=1)
+    seen: set[int] = set()
+    for action in [0, 5, 1, 2, 5, 3, 4] * 5:
+        real = env.machine_index[env.u]
+        _, _, _, _, info = env.step(action)
+        machines = [e.machine for e in info["experiences"]]
+        assert len(machines) == 5 == len(set(machines))
+        assert machines[0] == real
+        seen |= set(machines[1:])
+    assert len(seen) > 5  # drawn anew at each step
+    env.sample_counterfactuals(len(env.machine_states) + 3)  # more than there are: all
+    _, _, _, _, info = env.step(0)
+    assert len(info["experiences"]) == len(env.machine_states)
+
+
+def test_sampled_counterfactuals_follow_the_reset_seed() -> None:
+    def draws(seed: int) -> list[list[int]]:
+        env = make_env("adjusted", "thesis", load_cell("flow-shop"))
+        assert isinstance(env, RewardMachineEnv)
+        env.sample_counterfactuals(3)
+        env.reset(seed=seed)
+        return [[e.machine for e in env.step(a)[4]["experiences"]] for a in (0, 1, 2, 3)]
+
+    assert draws(7) == draws(7) != draws(8)
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, True])
+def test_crm_samples_must_be_a_non_negative_integer(bad: Any) -> None:
+    with pytest.raises(ValueError, match="crm_samples must be a non-negative integer"):
+        Trainer(make_env("adjusted"), small(crm_samples=bad), "/tmp/never-made-crm")
+
+
+def test_crm_samples_need_a_reward_machine(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="crm_samples needs a reward machine"):
+        Trainer(make_env("basic"), small(approach="basic", crm_samples=3), tmp_path)
+
+
+# ---------------------------------------------------------------- the guide
+
+
+def test_exploration_follows_the_guide_when_told_to(tmp_path: Path) -> None:
+    calls: list[int] = []
+
+    def guide(env: gym.Env[Any, int], info: dict[str, Any]) -> int:
+        calls.append(1)
+        return greedy_guide(env, info)
+
+    config = small(episodes=1, epsilon_decay_actions=10**9, guide_probability=1.0)
+    Trainer(make_env("adjusted"), config, tmp_path, guide=guide).train()
+    row = records(tmp_path)[0]
+    assert len(calls) == row["steps"]  # every action explored, every one the guide's
+    assert row["errors"] == 0 and row["throughput"] > 80  # greedy's level, not random's
+
+
+def test_a_guide_probability_needs_a_guide(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="needs a guide policy"):
+        Trainer(make_env("adjusted"), small(guide_probability=0.5), tmp_path)
+    with pytest.raises(ValueError, match=r"guide_probability must be in \[0, 1\]"):
+        Trainer(make_env("adjusted"), small(guide_probability=1.5), tmp_path, guide=greedy_guide)
+
+
+# ---------------------------------------------------------------- the livelock guard
+
+
+class Ring(gym.Env[np.ndarray, int]):
+    """Two places; action 0 rides to the other place (reward 0), action 1 delivers
+    (reward 1). Without delivering, the agent rides in circles for ever."""
+
+    observation_space = gym.spaces.Box(0.0, 1.0, (2,), np.float32)
+    action_space = gym.spaces.Discrete(2)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.place, self.t = 0, 0
+        return self._obs(), {}
+
+    def _obs(self) -> np.ndarray:
+        return np.eye(2, dtype=np.float32)[self.place]
+
+    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self.t += 1
+        if action == 0:
+            self.place = 1 - self.place
+        reward = float(action == 1)
+        return self._obs(), reward, False, self.t >= 200, {"delivered": action == 1}
+
+
+def test_the_livelock_guard_cuts_the_loop_and_stores_it_as_terminal(tmp_path: Path) -> None:
+    def ride(env: gym.Env[Any, int], info: dict[str, Any]) -> int:
+        return 0
+
+    config = small(
+        approach="basic",
+        episodes=2,
+        min_replay=10**6,  # no learning: only what is stored
+        epsilon_decay_actions=10**9,
+        guide_probability=1.0,
+        livelock_actions=12,
+    )
+    trainer = Trainer(Ring(), config, tmp_path, guide=ride)
+    trainer.train()
+    rows = records(tmp_path)
+    assert [r["steps"] for r in rows] == [12, 12] and all(r["livelock"] for r in rows)
+    terminal = trainer.memory.terminals[: trainer.memory.size]
+    assert list(np.flatnonzero(terminal)) == [11, 23]  # the last ride of each loop
+    # without the guard the same rides fill the whole 200-action episode
+    Trainer(Ring(), DQNConfig(**{**config.__dict__, "livelock_actions": 0}), tmp_path / "n",
+            guide=ride).train()  # fmt: skip
+    assert [r["steps"] for r in records(tmp_path / "n")] == [200, 200]
+
+
+def test_the_livelock_guard_makes_the_real_machine_experience_terminal(tmp_path: Path) -> None:
+    env = make_env("adjusted")
+    config = small(episodes=1, min_replay=10**6, livelock_actions=1)
+    trainer = Trainer(env, config, tmp_path)
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(1)  # ride to A: no reward, no machine change
+    inputs, _, _, _, terminal, _ = trainer.experience_rows(info, cut=True)
+    real = env.machine_index[info["rm_state"]]
+    cut = np.flatnonzero(terminal & (inputs[:, -len(env.machine_states) + real] == 1))
+    assert reward == 0 and len(cut) == 1
+    plain = trainer.experience_rows(info)[4]
+    assert terminal.sum() == plain.sum() + 1
+
+
+# ---------------------------------------------------------------- the kept-model rule
+
+
+def test_paired_difference_against_a_reference() -> None:
+    result = paired_difference([10, 12, 14, 16], [9, 10, 11, 12])
+    assert result["difference"] == pytest.approx(2.5)
+    assert result["standard_error"] == pytest.approx(np.std([1, 2, 3, 4], ddof=1) / 2)
+    assert result["wins"] == 4 and result["losses"] == 0 and result["beats_reference"]
+    tied = paired_difference([10, 8, 12], [10, 10, 10])
+    assert not tied["beats_reference"] and tied["wins"] == 1 and tied["losses"] == 1
+    assert paired_difference([3.0], [1.0])["standard_error"] == math.inf
+
+
+def test_the_greedy_reference_is_greedy_played_on_the_review_episodes() -> None:
+    from gantry.evaluation import Baseline, play
+
+    cell = CellConfig()
+    reference = greedy_reference(cell, 3)
+    greedy = Baseline("greedy", cell)
+    assert reference == [play(greedy, cell, s).throughput for s in review_seeds(3)]
+
+
+def test_a_reference_must_match_the_review_episodes(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="2 throughputs for 5 review episodes"):
+        Trainer(make_env("adjusted"), small(select="evaluate"), tmp_path, reference=[1.0, 2.0])
+
+
+def test_a_model_that_loses_to_greedy_is_reported_loudly(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    argv = ["--preset", "fast", "--episodes", "10", "--set", "min_replay=100000"]
+    assert train_main([*argv, "--out", str(out)]) == 0  # nothing learned: a random network
+    selection = json.loads((out / "selection.json").read_text())
+    assert selection["kept_episode"] == 9 and selection["review_episodes"] == 5
+    assert not selection["beats_reference"] and selection["difference"] < 0
+    err = capsys.readouterr().err
+    assert "WARNING: the kept model does NOT beat greedy on its 5 review episodes" in err
+
+
+def test_the_selection_verdict_text() -> None:
+    base = {"review_episodes": 10, "difference": 1.5, "standard_error": 0.5, "wins": 8}
+    assert selection_text({"review_episodes": 10}) is None
+    good = selection_text({**base, "beats_reference": True})
+    assert good is not None and good.startswith("the kept model beats greedy")
+    assert "+1.50 parts/h (standard error 0.50, 8 wins of 10)" in good
+    bad = selection_text({**base, "beats_reference": False})
+    assert bad is not None and bad.startswith("WARNING")
+
+
+# ---------------------------------------------------------------- --preset auto
+
+
+def test_the_auto_preset_follows_the_rule() -> None:
+    from gantry.presets import actions_per_part
+
+    thesis = auto_config("adjusted", CellConfig())
+    assert thesis.epsilon_decay_actions == 30_000 and thesis.crm_samples == 9
+    assert thesis.guide_probability == 0.5 and thesis.review_episodes == 20
+    assert thesis.demonstration_weight == 1.0 and thesis.demonstration_decay_actions == 60_000
+    assert thesis.livelock_actions == max(20, math.ceil(4 * actions_per_part(CellConfig())))
+    assert auto_budget(thesis) == 150_000
+    large = load_cell("large")
+    scaled = auto_config("adjusted", large)
+    ratio = actions_per_part(large) / actions_per_part(CellConfig())
+    assert scaled.epsilon_decay_actions == int(round(30_000 * max(1.0, ratio), -3))
+    basic = auto_config("basic", large)
+    assert basic.approach == "basic" and basic.crm_samples == 0 and basic.mask == "neg-inf"
+
+
+def test_preset_names_are_checked() -> None:
+    assert check_preset("adjusted", "auto") is None and check_preset("basic", "auto") is None
+    problem = check_preset("original", "quick")
+    assert problem is not None and "'quick' is not one of the original approach's" in problem
+    assert "auto" in problem
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--approach", "original", "--preset", "auto"], "for the adjusted and basic"),
+        (["--preset", "auto", "--learner", "tabular"], "--preset auto is for --learner dqn"),
+        (["--actions", "0"], "--actions must be at least 1"),
+        (["--actions", "5", "--episodes", "3"], "not allowed with argument"),
+    ],
+)
+def test_train_refuses_bad_auto_and_action_options(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        train_main([*argv, "--out", str(tmp_path / "run")])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+def test_an_auto_run_keeps_its_budget_across_a_resume(tmp_path: Path) -> None:
+    out = tmp_path / "auto"
+    argv = ["--cell", "flow-line", "--preset", "auto", "--actions", "600", "--out", str(out)]
+    assert train_main(argv) == 0
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["preset"] == "auto" and settings["dqn"]["actions"] == 600
+    assert settings["dqn"]["crm_samples"] == 9 and settings["minutes"] is None
+    done = len(records(out))
+    assert train_main(["--resume", "--out", str(out)]) == 0  # spent: nothing more
+    assert len(records(out)) == done
+    assert train_main(["--resume", "--actions", "1200", "--out", str(out)]) == 0  # extended
+    rows = records(out)
+    assert rows[-1]["actions_total"] >= 1200 > rows[-2]["actions_total"]
+    assert json.loads((out / "settings.json").read_text())["dqn"]["actions"] == 1200
+
+
+def test_a_minutes_budget_is_kept_in_the_settings(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert train_main(["--minutes", "0.02", "--out", str(out)]) == 0
+    assert json.loads((out / "settings.json").read_text())["minutes"] == 0.02
+    done = len(records(out))
+    assert train_main(["--resume", "--out", str(out)]) == 0  # its minutes are spent
+    assert len(records(out)) == done
+
+
+# ---------------------------------------------------------------- learning from demonstrations
+
+
+def test_the_large_margin_loss_and_its_gradient_equal_pytorchs() -> None:
+    import torch
+
+    from rl.dqn import layout, q_network
+    from rl.mlp import MLP, Gradients
+
+    config = DQNConfig()
+    rng = np.random.default_rng(2)
+    n, inputs, actions = 64, 12, 7
+    x = (rng.random((n, inputs)) < 0.4).astype(np.float32)
+    chosen = rng.integers(0, actions, n)
+    target = rng.normal(0, 2, n).astype(np.float32)
+    experts = np.where(rng.random(n) < 0.6, rng.integers(0, actions, n), -1)
+    torch.manual_seed(0)
+    reference = q_network(inputs, actions, config)
+    net = MLP(layout(inputs, actions, config))
+    net.load_state_dict({k: v.detach().numpy() for k, v in reference.state_dict().items()})
+    gradients = Gradients(net.layout)
+    value = gradients.loss_and_backward(
+        net, x, chosen, target, "mse", experts=experts, margin=0.8, weight=0.5
+    )
+    q = reference(torch.from_numpy(x))
+    rows = torch.arange(n)
+    td = ((q[rows, torch.from_numpy(chosen)] - torch.from_numpy(target)) ** 2).mean()
+    demo = torch.from_numpy(np.flatnonzero(experts >= 0))
+    e = torch.from_numpy(experts[experts >= 0])
+    margins = torch.full((len(demo), actions), 0.8)
+    margins[torch.arange(len(demo)), e] = 0.0
+    large = ((q[demo] + margins).max(1).values - q[demo, e]).sum() / n
+    total = td + 0.5 * large
+    total.backward()
+    assert value == pytest.approx(total.item(), rel=1e-5)
+    expected = torch.cat([p.grad.reshape(-1) for p in reference.parameters()]).numpy()
+    assert np.allclose(gradients.flat, expected, atol=1e-5)
+    none = gradients.loss_and_backward(net, x, chosen, target, "mse")
+    assert none == pytest.approx(td.item(), rel=1e-5)
+
+
+def test_real_experiences_carry_the_guides_action(tmp_path: Path) -> None:
+    config = small(episodes=1, min_replay=10**6, demonstration_weight=1.0, crm_samples=3)
+    env = make_env("adjusted", "thesis", load_cell("flow-shop"))
+    trainer = Trainer(env, config, tmp_path, guide=greedy_guide)
+    trainer.train()
+    size = trainer.memory.size
+    experts = trainer.memory.experts[:size]
+    steps = records(tmp_path)[0]["steps"]
+    assert size == 3 * steps and (experts >= 0).sum() == steps  # one labelled row a step
+    assert (experts[::3] >= 0).all()  # the real machine state's row comes first
+    with pytest.raises(ValueError, match="needs a guide policy"):
+        Trainer(make_env("adjusted"), small(demonstration_weight=1.0), tmp_path / "x")
+
+
+def test_the_demonstration_weight_falls_to_zero_over_its_decay(tmp_path: Path) -> None:
+    config = small(demonstration_weight=2.0, demonstration_decay_actions=1000)
+    trainer = Trainer(make_env("adjusted"), config, tmp_path, guide=greedy_guide)
+    weights = []
+    for actions in (0, 500, 1000, 5000):
+        trainer.actions_total = actions
+        weights.append(trainer.demonstration_weight())
+    assert weights == [2.0, 1.0, 0.0, 0.0]
+    steady = Trainer(make_env("adjusted"), small(demonstration_weight=2.0), tmp_path / "s",
+                     guide=greedy_guide)  # fmt: skip
+    steady.actions_total = 10**6
+    assert steady.demonstration_weight() == 2.0
