@@ -51,7 +51,8 @@ mutation: $(STAMP)
 
 # Every run behind docs/results.md, one sweep folder each under runs/ (many hours on 2
 # cores; rerun to resume), then each sweep's report.
-SWEEPS := thesis learn-fast earlier-budgets cells cell-sizes fast-ten-seeds thirty-minutes-ten-seeds
+SWEEPS := thesis learn-fast earlier-budgets cells cell-sizes fast-ten-seeds thirty-minutes-ten-seeds \
+	any-cell any-cell-approaches
 results: $(STAMP)
 	for s in $(SWEEPS); do \
 	    $(VENV)/bin/gantry-sweep benchmarks/sweeps/$$s.toml --out runs/$$s; \

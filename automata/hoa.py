@@ -254,7 +254,7 @@ def _print_formula(formula: Formula, mark: dict[frozenset[State], int]) -> str:
 # =========================================================================== reading
 
 _TOKEN = re.compile(
-    r'(?P<ws>\s+)|(?P<comment>/\*.*?\*/)|(?P<string>"(?:[^"\\]|\\.)*")'
+    r'(?P<ws>\s+)|(?P<string>"(?:[^"\\]|\\.)*")'
     r"|(?P<marker>--BODY--|--END--|--ABORT--)|(?P<header>[A-Za-z_][A-Za-z0-9_-]*:)"
     r"|(?P<alias>@[A-Za-z0-9_-]+)|(?P<int>[0-9]+)|(?P<ident>[A-Za-z_][A-Za-z0-9_-]*)"
     r"|(?P<punct>[!&|()\[\]{}])",
@@ -273,15 +273,35 @@ def _tokenize(text: str) -> list[_Token]:
     tokens: list[_Token] = []
     pos, line = 0, 1
     while pos < len(text):
+        if text.startswith("/*", pos):  # comments nest, as the format's tokens allow
+            end = _comment_end(text, pos, line)
+            line += text.count("\n", pos, end)
+            pos = end
+            continue
         match = _TOKEN.match(text, pos)
         if match is None:
             raise HOAError(f"unexpected character {text[pos]!r}", line=line)
         kind = match.lastgroup or ""
-        if kind not in ("ws", "comment"):
+        if kind != "ws":
             tokens.append(_Token(kind, match.group(), line))
         line += match.group().count("\n")
         pos = match.end()
     return tokens
+
+
+def _comment_end(text: str, start: int, line: int) -> int:
+    """The end of the (possibly nested) comment that opens at ``start``."""
+    depth, pos = 0, start
+    while pos < len(text):
+        if text.startswith("/*", pos):
+            depth, pos = depth + 1, pos + 2
+        elif text.startswith("*/", pos):
+            depth, pos = depth - 1, pos + 2
+            if depth == 0:
+                return pos
+        else:
+            pos += 1
+    raise HOAError("comment never closed (/* without */)", line=line)
 
 
 def _unquote(token: _Token) -> str:

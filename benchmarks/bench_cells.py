@@ -5,9 +5,10 @@ times: one stage of k parallel stations (k = 1..6), and s stages of two stations
 in series (s = 1..4), one product. Per cell: states of the generated reward machine and
 the time to generate and check it; simulator steps per second (random actions); steps
 per second of the adjusted approach's environment (the reward-machine wrapper with the
-thesis's CRM) and its experiences per action; the size and solve time of the bound's
+thesis's CRM) and its experiences per action, and the same with ``--preset auto``'s
+sampling (at most 9 experiences per action); the size and solve time of the bound's
 graph (refused beyond --bound-limit states). Run:
-``python benchmarks/bench_cells.py [--out docs/figures/cell_scaling.png]``.
+``python benchmarks/bench_cells.py [--out docs/figures/cell_scaling.png] [--only shipped]``.
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ from gantry.cellfile import load_cell, shipped_cells
 from gantry.config import CellConfig, Distribution, Failure, Stage, Station
 from gantry.experiments import make_env
 from gantry.machine import cell_machine
+from gantry.presets import MAX_EXPERIENCES
 from rewardmachines import check
+from rl import RewardMachineEnv
 
 STEPS = 20_000
 FAILURE = Failure(Distribution.exponential(570.0), Distribution.erlang(2, 30.0))
@@ -84,6 +87,10 @@ def measure(config: CellConfig, bound_limit: int) -> dict[str, Any]:
 
     row["env steps/s"] = rate(env_step, lambda: env.reset(), actions[: STEPS // 4])
     row["experiences/action"] = sum(experiences) / len(experiences)
+    assert isinstance(env, RewardMachineEnv)
+    env.sample_counterfactuals(MAX_EXPERIENCES)
+    env.reset(seed=1)
+    row["auto env steps/s"] = rate(env_step, lambda: env.reset(), actions[: STEPS // 4])
     t = time.perf_counter()
     try:
         bound = throughput_bound(config, max_states=bound_limit)
@@ -106,13 +113,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", help="write the plot here (PNG)")
     parser.add_argument("--bound-limit", type=int, default=500_000)
+    parser.add_argument(
+        "--only", choices=["parallel", "stages", "grippers", "shipped"], help="one family"
+    )
     args = parser.parse_args()
+    if args.out and args.only:
+        parser.error("--out draws the parallel and stages families: leave out --only")
     families: dict[str, list[CellConfig]] = {
         "parallel": [cell([k]) for k in range(1, 7)],
         "stages": [cell([2] * s) for s in range(1, 5)],
         "grippers": [cell([2, 2], g) for g in (1, 2, 3)],
         "shipped": [load_cell(name) for name in shipped_cells()],
     }
+    if args.only:
+        families = {args.only: families[args.only]}
     rows: dict[str, list[dict[str, Any]]] = {}
     keys = None
     for family, configs in families.items():

@@ -18,7 +18,7 @@ import shutil
 import sys
 from pathlib import Path
 
-KEPT = ("point.json", "settings.json", "evaluation.json", "memory_stats.json")
+KEPT = ("point.json", "settings.json", "evaluation.json", "memory_stats.json", "selection.json")
 
 
 def archive(source: Path, target: Path) -> list[str]:

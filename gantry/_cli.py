@@ -27,3 +27,16 @@ def run(main: Callable[[], int]) -> None:
     # only print a traceback from some library's exit hook.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.exit(code)
+
+
+def run_command(module: str, name: str) -> None:
+    """:func:`run` of ``module.name``, imported inside it, so that a Ctrl-C while numpy,
+    scipy or torch load is exit 130 with one line too."""
+
+    def main() -> int:
+        import importlib
+
+        function: Callable[[], int] = getattr(importlib.import_module(module), name)
+        return function()
+
+    run(main)

@@ -35,9 +35,9 @@ def train_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--preset",
         default="thesis",
-        help="adjusted: thesis, fast or auto; original: thesis, origRM1 or origRM2; "
-        "basic: thesis, basicModel2 or auto (auto: settings that follow from the cell, "
-        "see docs/results.md)",
+        help="adjusted: thesis, fast; original: thesis, origRM1, origRM2; basic: thesis, "
+        "basicModel2; every approach: auto, settings that follow from the cell (see "
+        "docs/results.md)",
     )
     parser.add_argument("--crm", choices=["thesis", "exact"], default="thesis")
     budget = parser.add_mutually_exclusive_group()
@@ -113,23 +113,20 @@ def machine_parser() -> argparse.ArgumentParser:
 
 def machine_cli() -> None:
     machine_parser().parse_args()
-    from gantry._cli import run
-    from gantry.machine import main
+    from gantry._cli import run_command
 
-    run(main)
+    run_command("gantry.machine", "main")
 
 
 def train_cli() -> None:
     train_parser().parse_args()  # --help and usage errors end here, at once
-    from gantry._cli import run
-    from gantry.experiments import train_main
+    from gantry._cli import run_command
 
-    run(train_main)
+    run_command("gantry.experiments", "train_main")
 
 
 def eval_cli() -> None:
     eval_parser().parse_args()
-    from gantry._cli import run
-    from gantry.experiments import eval_main
+    from gantry._cli import run_command
 
-    run(eval_main)
+    run_command("gantry.experiments", "eval_main")

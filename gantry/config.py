@@ -399,6 +399,9 @@ class Layout:
                 )
         self.products = products
         total = sum(p.share for p in products)
+        if not math.isclose(total, 1.0, abs_tol=1e-9):
+            terms = " + ".join(f"{p.share:g}" for p in products)
+            raise ConfigError(f"products: the shares must sum to 1, not {total:g} ({terms})")
         shares, running = [], 0.0
         for product in products:
             running += product.share / total

@@ -29,10 +29,11 @@ from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
 from gantry.evaluation import Baseline, EpisodeResult, EvalPolicy, compare, play, summary
 from gantry.labelling import GantryLabelling
-from gantry.machine import machine_for
+from gantry.machine import CellNaming, machine_for
 from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
 from gantry.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
+from rl.checkpoint import write_text_atomic
 from rl.dqn import TrainingDiverged, load_model, override_value
 from rl.seeds import episode_seed, episode_seeds
 
@@ -157,12 +158,16 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         except ConfigError as error:
             parser.error(f"--cell: {error}")
     out = Path(args.out)
+    cell_config = run_cell({"cell": cell} if cell else {})
+    if args.approach != "basic" and not args.resume:
+        try:  # a machine too large to generate is refused before a run folder is made
+            CellNaming(cell_config)
+        except ConfigError as error:
+            parser.error(f"--cell: {error}")
     if args.preset == "auto" and not args.resume:
         if args.learner == "tabular":
             parser.error("--preset auto is for --learner dqn")
-        if args.approach == "original":
-            parser.error("--preset auto is for the adjusted and basic approaches")
-        preset = auto_config(args.approach, run_cell({"cell": cell} if cell else {}))
+        preset = auto_config(args.approach, cell_config)
     else:
         preset = DQNConfig.preset(args.approach, "thesis" if args.resume else args.preset)
     if args.learner == "tabular":
@@ -248,13 +253,6 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         resume=args.resume and not restart,
         tensorboard=args.tensorboard,
     )
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
 
 
 def dqn_overrides(items: Sequence[str]) -> dict[str, Any]:

@@ -1,5 +1,6 @@
 """``--preset auto``: training settings that follow from the cell, and the greedy rule
-as the guide and the yardstick of every run.
+as the guide and the yardstick of every run (for each approach: the reward-machine
+ones sample their counterfactual experiences, the basic one masks its actions).
 
 The rule (docs/results.md, "A preset for any cell"), measured on the cell itself with
 the greedy dispatching rule on the first review episode:

@@ -7,6 +7,11 @@ import sys
 from collections.abc import Callable
 from typing import Any, TextIO
 
+#: Units counted in whole numbers; others (seconds, hours) are shown to one decimal.
+COUNTED = ("episode", "point")
+#: tqdm's default bar with the amounts to one decimal ("3.2/18.0 h", not 3.19999...).
+MEASURED = "{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
+
 
 class Progress:
     """``update(n, line)`` after each unit of work: on a terminal the bar advances and
@@ -38,6 +43,7 @@ class Progress:
                 file=self.stream,
                 dynamic_ncols=True,
                 leave=True,
+                bar_format=None if unit in COUNTED else MEASURED,
             )
 
     def update(

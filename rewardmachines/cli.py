@@ -204,6 +204,9 @@ def rm_render(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from automata import AutomatonError
 
+    folder = Path(args.output).parent
+    if not folder.is_dir():
+        parser.error(f"--output {args.output}: the folder {folder} does not exist")
     try:
         from rewardmachines.render import render
 

@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from rl.checkpoint import load, save_atomic
+from rl.checkpoint import load, save_atomic, write_text_atomic
 from rl.mlp import MLP, Adam, Gradients, Layout, init_like_torch, masked_max, select
 from rl.replay import ReplayMemory
 from rl.seeds import episode_seed, episode_seeds
@@ -661,8 +661,7 @@ class Trainer:
         """Train until ``episodes`` in all (default: the config's); Ctrl-C or SIGTERM
         stops after the current episode with a checkpoint (a second one aborts at once,
         as KeyboardInterrupt; the last checkpoint stays whole)."""
-        c = self.config
-        goal = c.episodes if episodes is None else episodes
+        goal = self.config.episodes if episodes is None else episodes
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
         def request_stop(signum: int, frame: object) -> None:
@@ -734,9 +733,7 @@ class Trainer:
         path = self.out / "checkpoint.pt"
         save_atomic(self.state_dict(), path)
         self.save_application()
-        tmp = self.out / "selection.json.tmp"
-        tmp.write_text(json.dumps(self.selection(), indent=2), encoding="utf-8")
-        tmp.replace(self.out / "selection.json")
+        write_text_atomic(self.out / "selection.json", json.dumps(self.selection(), indent=2))
         return path
 
     def resume(self) -> None:

@@ -266,6 +266,8 @@ def test_the_auto_preset_follows_the_rule() -> None:
     scaled = auto_config("adjusted", large)
     ratio = actions_per_part(large) / actions_per_part(CellConfig())
     assert scaled.epsilon_decay_actions == int(round(30_000 * max(1.0, ratio), -3))
+    original = auto_config("original", large)
+    assert original.approach == "original" and original.crm_samples == 9
     basic = auto_config("basic", large)
     assert basic.approach == "basic" and basic.crm_samples == 0 and basic.mask == "neg-inf"
 
@@ -280,7 +282,6 @@ def test_preset_names_are_checked() -> None:
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--approach", "original", "--preset", "auto"], "for the adjusted and basic"),
         (["--preset", "auto", "--learner", "tabular"], "--preset auto is for --learner dqn"),
         (["--actions", "0"], "--actions must be at least 1"),
         (["--actions", "5", "--episodes", "3"], "not allowed with argument"),
@@ -388,3 +389,50 @@ def test_the_demonstration_weight_falls_to_zero_over_its_decay(tmp_path: Path) -
                      guide=greedy_guide)  # fmt: skip
     steady.actions_total = 10**6
     assert steady.demonstration_weight() == 2.0
+
+
+# ---------------------------------------------------------------- start-up
+
+
+def test_a_machine_too_large_is_refused_before_the_run_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import dataclasses
+
+    from gantry.cellfile import dump_cell
+
+    large = load_cell("large")
+    more = dataclasses.replace(
+        large,
+        products=tuple(  # 20 gripper contents: 8,000 machine states
+            dataclasses.replace(p, share=0.2)
+            for p in (
+                *large.products,
+                *(dataclasses.replace(large.products[0], name=n) for n in ("beam", "rail", "bar")),
+            )
+        ),
+    )
+    path = tmp_path / "huge.toml"
+    path.write_text(dump_cell(more))
+    with pytest.raises(SystemExit) as exit_info:
+        train_main(["--cell", str(path), "--episodes", "1", "--out", str(tmp_path / "run")])
+    assert exit_info.value.code == 2
+    assert "8,000 states" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()
+
+
+def test_ctrl_c_while_the_libraries_load_is_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import importlib
+
+    from gantry._cli import run_command
+
+    def interrupted(name: str) -> Any:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(importlib, "import_module", interrupted)
+    with pytest.raises(SystemExit) as exit_info:
+        run_command("gantry.experiments", "train_main")
+    assert exit_info.value.code == 130
+    assert capsys.readouterr().err.strip() == "interrupted"

@@ -152,11 +152,14 @@ def test_too_large_a_machine_is_refused_up_front() -> None:
     config = load_cell("large")
     more = dataclasses.replace(
         config,
-        products=(
-            *config.products,
-            dataclasses.replace(config.products[0], name="beam"),
-            dataclasses.replace(config.products[0], name="rail"),
-            dataclasses.replace(config.products[0], name="bar"),
+        products=tuple(  # five products, a fifth of the arrivals each
+            dataclasses.replace(p, share=0.2)
+            for p in (
+                *config.products,
+                dataclasses.replace(config.products[0], name="beam"),
+                dataclasses.replace(config.products[0], name="rail"),
+                dataclasses.replace(config.products[0], name="bar"),
+            )
         ),
     )
     with pytest.raises(ValueError, match=f"{20**3:,} states .* at most {MAX_MACHINE_STATES:,}"):
@@ -231,6 +234,15 @@ BAD_CELLS += [
         + "[[stages]]\nname='one'\nstations=['A']\n[[stages]]\nname='two'\nstations=['B']\n"
         + "[[products]]\nname='p'\nroute=['two','one']\n",
         "products[0].route: must follow the stages' order",
+    ),
+    (
+        GOOD
+        + "[[stations]]\nname='A'\nprocessing={constant=1}\n"
+        + "[[stations]]\nname='B'\nprocessing={constant=1}\n"
+        + "[[stages]]\nname='one'\nstations=['A', 'B']\n"
+        + "[[products]]\nname='p'\nroute=['one']\nshare=0.7\n"
+        + "[[products]]\nname='q'\nroute=['one']\nshare=0.9\n",
+        "products: the shares must sum to 1, not 1.6 (0.7 + 0.9)",
     ),
     (
         GOOD

@@ -386,3 +386,27 @@ def test_a_file_that_says_deterministic_but_has_a_choice_is_nondeterministic() -
     automaton = read_hoa(text)
     assert isinstance(automaton, NondeterministicOmegaAutomaton)
     assert automaton.transitions[0][frozenset({"p"})] == {0, 1}
+
+
+NESTED = """HOA: v1 /* a /* b */ c */
+States: 1 /* one
+state */
+Start: 0
+AP: 1 "a"
+Acceptance: 1 Inf(0)
+--BODY--
+State: 0 /* /* */ */
+[0] 0 {0}
+[!0] 0
+--END--"""
+
+
+def test_comments_nest_as_the_format_allows() -> None:
+    nested = read_hoa(NESTED)
+    plain = read_hoa(NESTED.replace("/* a /* b */ c */", "").replace("/* /* */ */", ""))
+    assert nested == plain
+
+
+def test_a_comment_that_is_never_closed_names_its_line() -> None:
+    with pytest.raises(HOAError, match=r"line 2: comment never closed"):
+        read_hoa("HOA: v1\nStates: 1 /* a /* b */\nStart: 0\n--BODY--\n--END--")

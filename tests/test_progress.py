@@ -22,6 +22,16 @@ def test_a_terminal_gets_a_bar_with_rate_and_eta() -> None:
     assert "4/4" in text and "episode/s" in text and "throughput=100.0/h" in text
 
 
+def test_hours_and_seconds_are_shown_to_one_decimal() -> None:
+    stream = io.StringIO()
+    progress = Progress(18.0, unit="h", description="eval", every=1, stream=stream, terminal=True)
+    for _ in range(3):
+        progress.update(0.21462367999993148)
+    progress.close()
+    text = stream.getvalue()
+    assert "0.6/18.0 h" in text and "0.64387" not in text and "h/s" in text
+
+
 def test_elsewhere_lines_come_every_n_units(capsys: pytest.CaptureFixture[str]) -> None:
     progress = Progress(10, unit="episode", description="run", every=3, terminal=False)
     for i in range(7):

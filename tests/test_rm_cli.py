@@ -153,3 +153,14 @@ def test_reference_file_warnings_are_one_line_each(
     err = capsys.readouterr().err
     assert f"warning: {path}:4: transition (0, 1) is given again (first on line 3)" in err
     assert "Traceback" not in err and "ReferenceFormatWarning" not in err
+
+
+def test_render_into_a_missing_folder_names_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        rm_render([RUNNING, "-o", str(tmp_path / "missing" / "dir" / "m.dot")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert f"the folder {tmp_path / 'missing' / 'dir'} does not exist" in err
+    assert "Errno" not in err

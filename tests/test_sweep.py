@@ -265,3 +265,29 @@ def test_progress_counts_evaluated_failed_and_stopped_points_apart() -> None:
         "[2/6 evaluated, 1 failed, 1 interrupted, stopping] d interrupted"
     )
     assert _progress([result("e", "done")], 1, 2, False, [5.0]) == "[1/1 evaluated] e done"
+
+
+def test_an_interrupted_point_resumes_with_its_own_action_budget(tmp_path: Path) -> None:
+    """The point's budget goes with the resume (a budget in minutes or actions was once
+    dropped, and the resumed point trained until stopped)."""
+    from gantry.experiments import train_main
+    from gantry.sweep import run_point
+
+    folder = tmp_path / "point"
+    point = {"approach": "adjusted", "preset": "fast", "actions": 400, "seed": 0}
+    assert train_main(["--preset", "fast", "--actions", "400", "--out", str(folder)]) == 0
+    before = (folder / "metrics.jsonl").read_text()
+    result = run_point(point, str(folder), {"episodes": 2, "hours": 0.05})
+    assert result["status"] == "done", result
+    assert "== resuming" in (folder / "sweep.log").read_text()
+    assert (folder / "metrics.jsonl").read_text() == before  # its 400 actions were spent
+    assert (folder / "evaluation.json").exists()
+
+
+def test_an_auto_point_may_leave_its_budget_to_the_preset(tmp_path: Path) -> None:
+    text = TINY.replace('preset = "fast"\nepisodes = 2', 'preset = "auto"')
+    sweep = load_sweep(write(tmp_path, text))
+    assert all("episodes" not in p.values and "actions" not in p.values for p in sweep.points)
+    both = TINY.replace("episodes = 2\n[grid]", "episodes = 2\nactions = 5\n[grid]")
+    with pytest.raises(SweepError, match="exactly one budget"):
+        load_sweep(write(tmp_path, both, "both.toml"))
