@@ -2,7 +2,7 @@
 machines checked, decided and drawn; the adjusted approach trained from scratch on the
 gantry cell (or ``DEMO_CELL``: a shipped cell's name or a cell file) with preset
 ``auto`` for its budget in actions (``DEMO_ACTIONS``, default the preset's: 150,000 on
-the thesis's cell, the same model on any machine; or ``DEMO_MINUTES`` of wall clock)
+the thesis's cell, the same model at any speed or load; or ``DEMO_MINUTES`` of wall clock)
 and compared, paired on the same episodes, with the greedy rule and the optimal cycle.
 Outputs go to ``out/``.
 

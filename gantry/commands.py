@@ -47,7 +47,7 @@ def train_parser() -> argparse.ArgumentParser:
         "--actions",
         type=int,
         help="stop with the episode in which the run's actions reach this (the same model "
-        "on any machine; --preset auto's default: five times its exploration)",
+        "at any speed or load; --preset auto's default: five times its exploration)",
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--double-dqn", action="store_true")

@@ -356,8 +356,8 @@ def run_training(
         last_tick = now
 
     try:
-        # One BLAS thread: the network is small, and two runs on two cores with two
-        # threads each spend most of their time waiting for each other.
+        # One BLAS thread: two runs at a time on two cores never start more threads
+        # than there are cores (the matrices are small; no speed is lost).
         with threadpool_limits(limits=1, user_api="blas"):
             trainer.train(on_episode=report)
     except TrainingDiverged as error:

@@ -125,7 +125,7 @@ class DQNConfig:
     #: is worth nothing. 0: no guard.
     livelock_actions: int = 0
     #: > 0: training ends with the episode in which the run's actions reach this (a
-    #: budget that, unlike wall clock, gives the same model on any machine).
+    #: budget that, unlike wall clock, gives the same model at any speed or load).
     actions: int = 0
 
     @staticmethod
