@@ -425,12 +425,16 @@ def test_ctrl_c_while_the_libraries_load_is_one_line(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     import importlib
+    import signal
 
     from gantry._cli import run_command
 
     def interrupted(name: str) -> Any:
         raise KeyboardInterrupt
 
+    # run() ignores Ctrl-C on its way out; here that would outlive the test, and every
+    # later subprocess would inherit it
+    monkeypatch.setattr(signal, "signal", lambda *args: None)
     monkeypatch.setattr(importlib, "import_module", interrupted)
     with pytest.raises(SystemExit) as exit_info:
         run_command("gantry.experiments", "train_main")
