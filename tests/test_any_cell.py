@@ -19,6 +19,7 @@ from gantry.experiments import make_env, selection_text, train_main
 from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
 from rl import DQNConfig, RewardMachineEnv, Trainer
 from rl.dqn import paired_difference, review_seeds
+from tests.test_rl import read_metrics as records
 
 
 def small(**kw: Any) -> DQNConfig:
@@ -33,13 +34,6 @@ def small(**kw: Any) -> DQNConfig:
     )
     base.update(kw)
     return DQNConfig(**base)
-
-
-def records(out: Path) -> list[dict[str, Any]]:
-    rows = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines()]
-    for row in rows:
-        row.pop("wall_seconds")
-    return rows
 
 
 # ---------------------------------------------------------------- the action budget
@@ -277,24 +271,6 @@ def test_preset_names_are_checked() -> None:
     problem = check_preset("original", "quick")
     assert problem is not None and "'quick' is not one of the original approach's" in problem
     assert "auto" in problem
-
-
-@pytest.mark.parametrize(
-    ("argv", "message"),
-    [
-        (["--preset", "auto", "--learner", "tabular"], "--preset auto is for --learner dqn"),
-        (["--actions", "0"], "--actions must be at least 1"),
-        (["--actions", "5", "--episodes", "3"], "not allowed with argument"),
-    ],
-)
-def test_train_refuses_bad_auto_and_action_options(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
-) -> None:
-    with pytest.raises(SystemExit) as exit_info:
-        train_main([*argv, "--out", str(tmp_path / "run")])
-    assert exit_info.value.code == 2
-    assert message in capsys.readouterr().err
-    assert not (tmp_path / "run").exists()
 
 
 def test_an_auto_run_keeps_its_budget_across_a_resume(tmp_path: Path) -> None:

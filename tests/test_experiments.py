@@ -129,6 +129,9 @@ def test_tabular_learner_trains_evaluates_and_resumes(
         (["--episodes", "0"], "--episodes must be at least 1"),
         (["--seed", "-1"], "--seed must be non-negative"),
         (["--learner", "tabular", "--double-dqn"], "--double-dqn is for --learner dqn"),
+        (["--preset", "auto", "--learner", "tabular"], "--preset auto is for --learner dqn"),
+        (["--actions", "0"], "--actions must be at least 1"),
+        (["--actions", "5", "--episodes", "3"], "not allowed with argument"),
     ],
 )
 def test_train_refuses_bad_values(
