@@ -18,7 +18,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
-from threadpoolctl import threadpool_limits
 
 from gantry._cli import INTERRUPTED
 from gantry.cell import CellState, GantryCell
@@ -356,10 +355,7 @@ def run_training(
         last_tick = now
 
     try:
-        # One BLAS thread: two runs at a time on two cores never start more threads
-        # than there are cores (the matrices are small; no speed is lost).
-        with threadpool_limits(limits=1, user_api="blas"):
-            trainer.train(on_episode=report)
+        trainer.train(on_episode=report)
     except TrainingDiverged as error:
         print(f"error: {out}: {error}", file=sys.stderr)
         return 2
