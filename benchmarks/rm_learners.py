@@ -42,14 +42,16 @@ def world(domain: str, map_id: int) -> tuple[DeterministicModel, object]:
     return env.map.model(), env
 
 
-def machine_of(domain: str, task: str) -> RewardMachine:
-    return office.office_machine(task) if domain == "office" else craft.craft_machine(task)
+def machine_of(domain: str, task: str, rule: str = "ours") -> RewardMachine:
+    if domain == "office":
+        return office.office_machine(task, rule)
+    return craft.craft_machine(task)
 
 
-def optimum(job: tuple[str, int, str]) -> float:
-    domain, map_id, task = job
+def optimum(job: tuple[str, int, str, str]) -> float:
+    domain, map_id, task, rule = job
     model, _ = world(domain, map_id)
-    machine = machine_of(domain, task)
+    machine = machine_of(domain, task, rule)
     q = optimal_q(model, machine, 0.9, tolerance=1e-6)
     return epsilon_greedy_reward_per_step(
         model, machine, q, epsilon=0.1, episodes=10_000, horizon=1000, seed=12345
@@ -57,14 +59,14 @@ def optimum(job: tuple[str, int, str]) -> float:
 
 
 def curve(
-    job: tuple[str, int, str, str, int, int, float],
+    job: tuple[str, int, str, str, int, int, float, str],
 ) -> tuple[str, str, int, list[float]]:
-    domain, map_id, task, learner, seed, steps, best = job
+    domain, map_id, task, learner, seed, steps, best, rule = job
     _, base = world(domain, map_id)
     labelling = office.labelling if domain == "office" else base.labelling  # type: ignore[attr-defined]
     env = RewardMachineEnv(
         base,  # type: ignore[arg-type]
-        machine_of(domain, task),
+        machine_of(domain, task, rule),
         labelling,
         mode="original",
         crm="thesis" if learner.startswith("crm") else None,
@@ -115,26 +117,44 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--tasks", nargs="+")
     parser.add_argument("--out", type=Path)
+    parser.add_argument(
+        "--rule",
+        choices=office.RULES,
+        default="ours",
+        help="office: what a decoration does ('published': the published code's rule, "
+        "which pays the goal's reward in a task's last machine state)",
+    )
     args = parser.parse_args()
     domain, tick = args.domain, TICKS[args.domain]
     if args.seeds < 1 or args.steps < tick or args.workers < 1:
         parser.error(f"--seeds and --workers must be at least 1, --steps at least {tick}")
+    if args.rule != "ours" and domain != "office":
+        parser.error("--rule is for the office world")
     tasks = args.tasks or DEFAULT_TASKS[domain]
     maps = args.maps if domain == "craft" else [0]
     try:  # unknown tasks and maps fail here, before any training
         for task in tasks:
-            machine_of(domain, task)
+            machine_of(domain, task, args.rule)
         for k in maps:
             world(domain, k)
     except ValueError as error:
         parser.error(str(error))
     out = args.out or Path("out") / domain
     out.mkdir(parents=True, exist_ok=True)
-    cases = [(domain, k, task) for k in maps for task in tasks]
+    cases = [(domain, k, task, args.rule) for k in maps for task in tasks]
     with ProcessPoolExecutor(args.workers) as pool:
         best = dict(zip(cases, pool.map(optimum, cases), strict=True))
         jobs = [
-            (domain, k, task, learner, seed, args.steps, best[(domain, k, task)])
+            (
+                domain,
+                k,
+                task,
+                learner,
+                seed,
+                args.steps,
+                best[(domain, k, task, args.rule)],
+                args.rule,
+            )
             for task in tasks
             for learner in LEARNERS
             for seed in range(args.seeds)
@@ -151,7 +171,8 @@ def main() -> None:
     published = published_steps_to_90(domain)
     lines = [
         "optimal reward per step (epsilon 0.1): "
-        + ", ".join(f"{t} (map {k}) {v:.4f}" for (_, k, t), v in best.items()),
+        + ", ".join(f"{t} (map {k}) {v:.4f}" for (_, k, t, _), v in best.items())
+        + ("" if args.rule == "ours" else f" (rule: {args.rule})"),
         "",
         "| task | learner | steps to 90 % (median curve) | runs reaching 90 % "
         f"| final: median [p25, p75] | published, {paper_task}: steps to 90 % |",

@@ -16,9 +16,9 @@ Assumption (see docs/gantry.md): idling other than waiting for a station and the
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -62,7 +62,16 @@ def _tick(config: CellConfig) -> Fraction:
     return Fraction(numerator, denominator)
 
 
-def throughput_bound(config: CellConfig | None = None, max_states: int = MAX_BOUND_STATES) -> Bound:
+#: ``report(stage, count)``: the bound's search telling how far it got ("states"
+#: expanded so far, every 20,000; then each "iteration" of the policy iteration).
+Report = Callable[[str, int], None]
+
+
+def throughput_bound(
+    config: CellConfig | None = None,
+    max_states: int = MAX_BOUND_STATES,
+    report: Report | None = None,
+) -> Bound:
     """The exact maximum throughput of the relaxed cell (parts per hour).
 
     With several products the relaxation also lets the gantry choose the type of each
@@ -199,7 +208,11 @@ def throughput_bound(config: CellConfig | None = None, max_states: int = MAX_BOU
                 queue.append(succ)
             edges.append((index[succ], d, delivered, name))
         out.append(edges)
-    ratio, cycle = _howard(out)
+        if report is not None and len(out) % 20_000 == 0:
+            report("states", len(out))
+    if report is not None:
+        report("states", len(out))
+    ratio, cycle = _howard(out, report)
     deliveries = sum(out[u][k][2] for u, k in cycle)
     duration = sum(out[u][k][1] for u, k in cycle)
     assert Fraction(deliveries, duration) == ratio
@@ -214,11 +227,15 @@ def throughput_bound(config: CellConfig | None = None, max_states: int = MAX_BOU
     )
 
 
-def relaxed_bound(config: CellConfig, max_states: int = MAX_BOUND_STATES) -> Bound:
+def relaxed_bound(
+    config: CellConfig, max_states: int = MAX_BOUND_STATES, report: Report | None = None
+) -> Bound:
     """:func:`throughput_bound` of ``config`` without failures, computed once per cell:
     the fields the bound does not read (failures, arrivals, episode length, name) are
     set to their defaults before the cache is asked, so that every evaluation
-    configuration of one cell shares one computation."""
+    configuration of one cell shares one computation. ``max_states`` guards only the
+    computation: a bound once found (under any limit) is the cell's, so that
+    ``gantry-sim --bound-limit`` also serves the optimal cycle the policy plays."""
     defaults = CellConfig()
     key = dataclasses.replace(
         config,
@@ -230,20 +247,28 @@ def relaxed_bound(config: CellConfig, max_states: int = MAX_BOUND_STATES) -> Bou
         episode_length=defaults.episode_length,
         name=defaults.name,
     )
-    return _cached_bound(key, max_states)
+    bound = _BOUNDS.get(key)
+    if bound is None:
+        bound = _BOUNDS[key] = throughput_bound(key, max_states, report)
+    return bound
 
 
-@functools.cache
-def _cached_bound(config: CellConfig, max_states: int) -> Bound:
-    return throughput_bound(config, max_states)
+#: The bounds found so far, per cell (see :func:`relaxed_bound`).
+_BOUNDS: dict[CellConfig, Bound] = {}
 
 
-def _howard(out: list[list[tuple[int, int, int, str]]]) -> tuple[Fraction, list[tuple[int, int]]]:
+def _howard(
+    out: list[list[tuple[int, int, int, str]]], report: Report | None = None
+) -> tuple[Fraction, list[tuple[int, int]]]:
     """Maximum cycle ratio (deliveries / ticks) by Howard's policy iteration."""
     size = len(out)
     policy = [0] * size
     eps = 1e-9
+    iteration = 0
     while True:
+        iteration += 1
+        if report is not None:
+            report("iteration", iteration)
         # Evaluate: each node's policy path ends in a cycle with ratio eta.
         eta = [0.0] * size
         value = [0.0] * size

@@ -1,10 +1,12 @@
 """``gantry-compare DIR ...``: the thesis's training figures from runs' metrics.jsonl.
 
 Throughput against episodes, filled replay memories and observed actions (Fig.
-9.20-9.22; exponential smoothing with alpha 0.005 as in the thesis's appendix, and a
-250-episode triangular window), epsilon, the episode duration (Fig. 9.15), the Q-values
-of the probe states over training (Fig. 9.10-9.12) and the replay memory's statistics at
-its first fill and at the end (Tables 9.5-9.14, as Markdown).
+9.20-9.22; exponential smoothing with alpha 0.005 as in the thesis's appendix, or
+faster for short runs, and a 250-episode triangular window), epsilon, the episode
+duration (Fig. 9.15), the Q-values of the probe states over training (Fig. 9.10-9.12)
+and the replay memory's statistics at its first fill and at the end (Tables 9.5-9.14, as
+Markdown). Where several runs share an approach (seeds), their mean and 95 % band
+against episodes and against wall-clock time.
 """
 
 from __future__ import annotations
@@ -42,6 +44,17 @@ def triangular(values: Sequence[float], window: int = 250) -> NDArray[np.float64
     return np.convolve(padded, weights, mode="valid")[: len(values)]
 
 
+def smoothing_alpha(n: int) -> float:
+    """The thesis's alpha (0.005) for its 8,700-episode runs; for a shorter run one that
+    follows it (a time constant of a tenth of the run), so that the curve of a
+    300-episode run is not still near its first episodes' level at its end."""
+    return max(THESIS_ALPHA, min(1.0, 10.0 / max(n, 1)))
+
+
+#: The thesis appendix's exponential smoothing.
+THESIS_ALPHA = 0.005
+
+
 class RunError(ValueError):
     """A run folder whose metrics cannot be read; the message names the file and line."""
 
@@ -55,6 +68,24 @@ def read_runs(dirs: Sequence[str]) -> dict[str, list[dict[str, Any]]]:
         label = d if names.count(name) > 1 else name
         runs[label] = read_metrics(Path(d))
     return runs
+
+
+def run_settings(run: Path) -> dict[str, Any]:
+    """What the seeds view groups a run by: approach, preset and cell ({} if unknown)."""
+    try:
+        settings = json.loads((run / "settings.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(settings, dict):
+        return {}
+    cell = settings.get("cell")
+    name = cell.get("name") if isinstance(cell, dict) else None
+    if name is None and isinstance(cell, dict) and isinstance(cell.get("toml"), str):
+        for line in cell["toml"].splitlines():
+            if line.startswith("name"):
+                name = line.split("=", 1)[1].strip().strip('"')
+                break
+    return {**settings, "cell_name": name}
 
 
 def read_metrics(run: Path) -> list[dict[str, Any]]:
@@ -104,12 +135,13 @@ def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
             y = [r["throughput"] for r in rows]
             window = min(TRIANGULAR_WINDOW, max(2, len(y) // 4))
             marker = "o" if len(y) < SHORT_RUN else None
+            alpha = smoothing_alpha(len(y))
             ax.plot(
                 x,
-                exponential_smoothing(y),
+                exponential_smoothing(y, alpha),
                 color=colour[run],
                 marker=marker,
-                label=f"{run} (exp. smoothing 0.005)",
+                label=f"{run} (exp. smoothing {alpha:.3g})",
             )
             ax.plot(
                 x,
@@ -153,6 +185,107 @@ def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
         plt.close(fig)
         written.append(out / name)
     written += plot_q_values(runs, out)
+    return written
+
+
+def groups(
+    runs: dict[str, list[dict[str, Any]]], settings: dict[str, dict[str, Any]]
+) -> dict[str, list[str]]:
+    """The runs that differ in their seed alone, per configuration that has two or
+    more: the seeds whose mean and band the seeds view draws. A group is named by its
+    approach, preset and cell, and by the settings that set it apart where two share
+    those."""
+    found: dict[str, list[str]] = {}
+    named: dict[str, dict[str, Any]] = {}
+    for run in runs:
+        s = settings.get(run, {})
+        dqn = {k: v for k, v in s.get("dqn", {}).items() if k != "seed"}
+        identity = json.dumps({**s, "dqn": dqn, "cell_name": None}, sort_keys=True, default=str)
+        found.setdefault(identity, []).append(run)
+        named[identity] = {**dqn, "_label": _label(s)}
+    labels: dict[str, str] = {}
+    for identity, config in named.items():
+        label = config["_label"]
+        rivals = [c for i, c in named.items() if i != identity and c["_label"] == label]
+        if rivals:
+            apart = sorted(k for k in config if any(c.get(k) != config[k] for c in rivals))
+            label += " (" + ", ".join(f"{k}={config[k]}" for k in apart[:3]) + ")"
+        labels[identity] = label
+    return {labels[i]: members for i, members in found.items() if len(members) > 1}
+
+
+def _label(settings: dict[str, Any]) -> str:
+    parts = (settings.get("approach"), settings.get("preset"), settings.get("cell_name"))
+    return " ".join(str(p) for p in parts if p) or "runs"
+
+
+def band(curves: Sequence[NDArray[np.float64]]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean over runs and the half-width of its 95 % interval (Student's t), on the
+    length all runs share."""
+    from gantry.sweep import T975  # the sweep report's quantiles, so both agree
+
+    n = min(len(c) for c in curves)
+    stacked = np.vstack([c[:n] for c in curves])
+    mean = stacked.mean(axis=0)
+    k = len(curves)
+    t = T975[k - 2] if k - 1 <= len(T975) else 1.96
+    half = t * stacked.std(axis=0, ddof=1) / np.sqrt(k)
+    return mean, half
+
+
+def plot_seeds(
+    runs: dict[str, list[dict[str, Any]]], settings: dict[str, dict[str, Any]], out: Path
+) -> list[Path]:
+    """Per approach with two or more runs: each run smoothed, then their mean and 95 %
+    band, against episodes and against wall-clock minutes (on a common grid)."""
+    import matplotlib.pyplot as plt
+
+    written: list[Path] = []
+    found = groups(runs, settings)
+    if not found:
+        return written
+    for axis, x_label, name in (
+        ("episode", "episode", "seeds_throughput_vs_episodes.png"),
+        ("wall", "wall-clock minutes of training", "seeds_throughput_vs_wall_clock.png"),
+    ):
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        for i, (key, members) in enumerate(found.items()):
+            curves, xs = [], []
+            for run in members:
+                rows = runs[run]
+                y = exponential_smoothing(
+                    [r["throughput"] for r in rows], smoothing_alpha(len(rows))
+                )
+                if axis == "episode":
+                    x = np.array([r["episode"] for r in rows], float)
+                else:
+                    x = np.cumsum([r.get("wall_seconds", 0.0) for r in rows]) / 60
+                curves.append(y)
+                xs.append(x)
+            if axis == "episode":
+                grid = xs[int(np.argmin([len(x) for x in xs]))]
+            else:  # each run's curve read at the same minutes, up to the shortest run's
+                grid = np.linspace(0.0, min(x[-1] for x in xs), 200)
+                curves = [np.interp(grid, x, y) for x, y in zip(xs, curves, strict=True)]
+            mean, half = band(curves)
+            colour = f"C{i % 10}"
+            ax.plot(grid[: len(mean)], mean, color=colour, label=f"{key}: mean of {len(members)}")
+            ax.fill_between(
+                grid[: len(mean)],
+                mean - half,
+                mean + half,
+                color=colour,
+                alpha=0.25,
+                label=f"{key}: 95 % band",
+            )
+        ax.set_title(f"Training throughput over seeds against {x_label}")
+        ax.set_xlabel(x_label)
+        ax.set_ylabel("throughput per hour (smoothed)")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=120)
+        plt.close(fig)
+        written.append(out / name)
     return written
 
 
@@ -267,8 +400,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as error:
         print(f"error: --out {out}: {error.strerror}", file=sys.stderr)
         return 2
-    for path in plot(runs, out):
+    settings = {label: run_settings(Path(d)) for d, label in zip(args.dirs, runs, strict=True)}
+    for path in plot(runs, out) + plot_seeds(runs, settings, out):
         print(f"wrote {path}")
+    for label, rows in runs.items():
+        if not any(r.get("probe_q") for r in rows):
+            print(
+                f"note: no Q-value figure for {label}: its metrics hold no probe states "
+                "(the probe states are the thesis cell's, Fig. 9.10-9.12)"
+            )
     for d, label in zip(args.dirs, runs, strict=True):
         try:
             tables = memory_tables(Path(d))

@@ -28,12 +28,12 @@ from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
 from gantry.evaluation import Baseline, EpisodeResult, EvalPolicy, compare, play, summary
 from gantry.labelling import GantryLabelling
-from gantry.machine import CellNaming, machine_for
+from gantry.machine import CellNaming, machine_for, state_features
 from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
 from gantry.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
 from rl.checkpoint import write_text_atomic
-from rl.dqn import TrainingDiverged, load_model, override_value
+from rl.dqn import TrainingDiverged, check_config, load_model, override_value
 from rl.seeds import episode_seed, episode_seeds
 
 #: What torch.load, pickle and json raise on a truncated, empty or foreign file.
@@ -65,11 +65,16 @@ TABULAR: dict[str, Any] = {
 
 
 def make_env(
-    approach: str, crm: str | None = "thesis", config: CellConfig | None = None
+    approach: str,
+    crm: str | None = "thesis",
+    config: CellConfig | None = None,
+    machine_input: str = "one-hot",
 ) -> gym.Env[Any, int]:
     """The environment an approach learns on: the cell with its generated machine
     (grippers carried by the machine) or, for ``basic``, the plain cell (grippers seen).
-    ``crm=None``: no counterfactual experiences (for acting only)."""
+    ``crm=None``: no counterfactual experiences (for acting only). ``machine_input``:
+    the machine state as a one-hot (the thesis) or as the grippers' one-hot contents
+    ("features", :func:`gantry.machine.state_features`)."""
     config = config or CellConfig()
     if approach == "basic":
         return GantryEnv(config, include_grippers=True)
@@ -83,6 +88,8 @@ def make_env(
         crm=crm,  # type: ignore[arg-type]
         exact=GantryCounterfactuals(cell, labelling) if crm == "exact" else None,
         state_of=lambda obs, info: info["state"],
+        state_features=state_features(config) if machine_input == "features" else None,
+        action_mask_of=labelling.action_mask,
     )
 
 
@@ -180,6 +187,7 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         config = dataclasses.replace(config, select=args.select)
     try:
         config = dataclasses.replace(config, **dqn_overrides(args.set))
+        check_config(config)
     except ValueError as error:
         parser.error(f"--set: {error}")
     actions = args.actions or 0
@@ -287,9 +295,14 @@ def run_training(
     from rl.qlearning import TabularTrainer
 
     cell = run_cell(settings, str(out / "settings.json"))
-    env = make_env(settings["approach"], settings["crm"], cell)
+    env = make_env(settings["approach"], settings["crm"], cell, config.machine_input)
     # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval does.
-    review_env = make_env("basic" if settings["approach"] == "basic" else "adjusted", None, cell)
+    review_env = make_env(
+        "basic" if settings["approach"] == "basic" else "adjusted",
+        None,
+        cell,
+        config.machine_input,
+    )
     kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
     reference = (
         greedy_reference(cell, config.review_episodes) if config.select == "evaluate" else None
@@ -448,7 +461,8 @@ class LearnedPolicy:
         self.learner = settings.get("learner", "dqn")
         self.cell = run_cell(settings, str(out / "settings.json"))
         self.eval_approach = "basic" if self.approach == "basic" else "adjusted"
-        env = make_env(self.eval_approach, None, self.cell)
+        self.machine_input = settings.get("dqn", {}).get("machine_input", "one-hot")
+        env = self.make_env(self.cell)
         assert isinstance(env.observation_space, gym.spaces.Box)
         self.masked = False
         self.forward: Callable[[Any], NDArray[Any]]
@@ -459,14 +473,14 @@ class LearnedPolicy:
             self.forward = self.table.values_of
         else:
             config = DQNConfig(**settings["dqn"])
-            self.masked = self.approach == "basic" and config.mask != "none"
+            self.masked = config.mask != "none" if self.approach == "basic" else config.act_mask
             inputs = int(env.observation_space.shape[0])
             actions = int(env.action_space.n)  # type: ignore[attr-defined]
             net = load_model(out / "application_model.pt", inputs, actions, config)
             self.forward = lambda obs: net.forward(np.asarray(obs, np.float32)[None])[0]
 
     def make_env(self, config: CellConfig) -> gym.Env[Any, int]:
-        return make_env(self.eval_approach, None, config)
+        return make_env(self.eval_approach, None, config, self.machine_input)
 
     def start(self) -> None:
         pass

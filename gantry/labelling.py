@@ -41,6 +41,7 @@ class GantryLabelling:
             [self.naming.proposition(kind, g) for kind in self.naming.kinds] for g in range(n)
         ]
         self._finished = [self.naming.proposition("finished", g) for g in range(n)]
+        self._masks: dict[tuple[object, ...], list[bool]] = {}
         self._last: (
             tuple[CellState, tuple[int, int, tuple[int, ...], tuple[int, ...] | None]] | None
         ) = None
@@ -70,6 +71,23 @@ class GantryLabelling:
                 finished = gripper
             after[gripper] = new
         return self._statuses(tuple(after), finished)
+
+    def action_mask(self, u: str, s: CellState) -> list[bool]:
+        """The actions that are no error in ``s`` with the grippers machine state ``u``
+        stands for (the env's ``action_mask`` for the real u; rl's ``action_mask_of``)."""
+        grippers = self.grippers_of(u)
+        if grippers is None:
+            raise ValueError(f"{u!r} stands for no gripper contents")
+        location, head, stations, parts = self._indices(s)
+        key = (location, head, stations, parts, grippers)
+        mask = self._masks.get(key)
+        if mask is None:
+            rule, lay = self.config.wait_rule, self.layout
+            mask = self._masks[key] = [
+                judge(a, location, head, stations, grippers, rule, lay, parts)[0] == OK
+                for a in range(self.config.n_actions)
+            ]
+        return mask
 
     def _indices(self, s: CellState) -> tuple[int, int, tuple[int, ...], tuple[int, ...] | None]:
         """``s`` as judge's integers; kept for the last state, which counterfactual

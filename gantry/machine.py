@@ -177,6 +177,18 @@ def cell_machine(config: CellConfig | None = None) -> RewardMachine:
     )
 
 
+def state_features(config: CellConfig) -> dict[str, list[float]]:
+    """Each gripper state's network input: the one-hot content of each gripper, as the
+    basic approach's observation holds it, so that a network generalises across the
+    states a product machine has (``machine_input="features"``)."""
+    naming = CellNaming(config)
+    width = len(config.layout.contents)
+    return {
+        name: [float(c == k) for c in contents for k in range(width)]
+        for name, contents in naming.states.items()
+    }
+
+
 @functools.cache
 def machine_for(config: CellConfig) -> RewardMachine:
     """:func:`cell_machine`, built once per configuration (machines are immutable)."""

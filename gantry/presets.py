@@ -1,6 +1,5 @@
 """``--preset auto``: training settings that follow from the cell, and the greedy rule
-as the guide and the yardstick of every run (for each approach: the reward-machine
-ones sample their counterfactual experiences, the basic one masks its actions).
+as the guide and the yardstick of every run.
 
 The rule (docs/results.md, "A preset for any cell"), measured on the cell itself with
 the greedy dispatching rule on the first review episode:
@@ -12,8 +11,16 @@ the greedy dispatching rule on the first review episode:
   real experience is labelled with greedy's action, which the network learns with
   DQfD's large-margin loss (margin 0.8), its weight falling from 1 to 0 over twice
   the exploration's length: a greedy-cloned start that the TD targets take over.
-- At most 9 experiences per action (the thesis's cell has 9 machine states): the real
-  one and 8 others drawn at random, whatever the size of the machine.
+- Every approach acts only among the actions that are no error and bootstraps only
+  over those (the basic approach's ``mask="neg-inf"``; the reward-machine approaches'
+  ``act_mask``, each experience with its own machine state's allowed actions).
+- The reward-machine approaches see the machine state as each gripper's content
+  (``machine_input="features"``, the basic approach's encoding of the grippers, so
+  that what is learnt for one gripper combination carries over to others) and learn
+  from the real experience alone (``crm_samples=1``): on the three-products cell, after
+  exploration ended, the review throughput swung between 3 and 67 parts/h (mean 27 to
+  38) with 9 counterfactual experiences per action, thesis or exact, and held at 49 to
+  72 (mean 67 to 68) without them.
 - A livelock is ``max(20, 4 · A)`` actions without a positive reward.
 - Model selection plays 20 review episodes every 10 episodes, each paired against
   greedy on the same episodes.
@@ -40,8 +47,11 @@ from rl.dqn import FAST, PRESETS, DQNConfig, review_seeds
 PRESET_NAMES: dict[str, tuple[str, ...]] = {a: (*p, "auto") for a, p in PRESETS.items()}
 #: The fast preset's exploration on the thesis's cell, in actions.
 BASE_EXPLORATION = 30_000
-#: At most this many experiences per action (the thesis's cell's machine states).
+#: The counterfactual sample that keeps an action's cost flat (the thesis's cell's
+#: machine states): bench_cells.py's measure of sampled CRM.
 MAX_EXPERIENCES = 9
+#: The auto preset's experiences per action for the reward-machine approaches: the real one.
+AUTO_EXPERIENCES = 1
 GUIDE_PROBABILITY = 0.5
 REVIEW_EPISODES = 20
 
@@ -80,7 +90,7 @@ def auto_config(approach: str, cell: CellConfig) -> DQNConfig:
     if approach == "basic":
         settings["mask"] = "neg-inf"
     else:
-        settings["crm_samples"] = MAX_EXPERIENCES
+        settings.update(crm_samples=AUTO_EXPERIENCES, machine_input="features", act_mask=True)
     return dataclasses.replace(FAST, **settings)
 
 

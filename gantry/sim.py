@@ -63,7 +63,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--bound-limit",
         type=int,
         default=MAX_BOUND_STATES,
-        help=f"with --bound: the most states its graph may have (default {MAX_BOUND_STATES:,})",
+        help="with --bound or --policy optimal-cycle: the most states the bound's graph may "
+        f"have (default {MAX_BOUND_STATES:,})",
     )
     parser.add_argument(
         "--bound", action="store_true", help="print the exact throughput bound without failures"
@@ -93,11 +94,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.bound or "optimal-cycle" in policies:
         from gantry.bound import BoundUnavailable, relaxed_bound
 
+        def report(stage: str, count: int) -> None:
+            # the search takes a minute or more on the larger cells: say it is alive
+            what = f"{count:,} states expanded" if stage == "states" else f"iteration {count}"
+            print(f"throughput bound: {what}", file=sys.stderr, flush=True)
+
         try:
-            if "optimal-cycle" in policies:
-                relaxed_bound(config)  # the one the policy plays (the default limit)
-            if args.bound:
-                bound = relaxed_bound(config, args.bound_limit)
+            # the policy then plays this bound's cycle: relaxed_bound keeps it per cell
+            bound = relaxed_bound(config, args.bound_limit, report)
         except BoundUnavailable as error:
             print(
                 f"error: no throughput bound for the cell {config.name!r}: {error}", file=sys.stderr

@@ -411,19 +411,30 @@ class _Local:
 
 
 class _Ray:
-    """Points as Ray tasks, one CPU each, on a local instance or a cluster."""
+    """Points as Ray tasks on a local instance or a cluster: one CPU each, or with
+    ``workers`` at most that many at once, through Ray's own resources (a local
+    instance of that many CPUs; on a cluster each point asks for its share of them)."""
 
-    def __init__(self, address: str) -> None:
+    def __init__(self, address: str, workers: int | None = None) -> None:
         import ray
 
         self.ray = ray
+        per_point = 1.0
         if address == "auto":
-            # a local instance of this machine's cores; nothing else to start
-            ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False)
+            # a local instance of this machine's cores (or of ``workers``); nothing else
+            # to start
+            ray.init(
+                num_cpus=workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                configure_logging=False,
+            )
         else:
             ray.init(address=address, log_to_driver=False, configure_logging=False)
-        self.workers = int(ray.cluster_resources().get("CPU", 1))
-        self.remote = ray.remote(num_cpus=1, max_retries=0)(run_point)
+            if workers is not None:
+                per_point = max(1.0, ray.cluster_resources().get("CPU", 1) / workers)
+        self.workers = workers or int(ray.cluster_resources().get("CPU", 1))
+        self.remote = ray.remote(num_cpus=per_point, max_retries=0)(run_point)
         self.pending: list[Any] = []
         self.stopping = False
 
@@ -485,13 +496,21 @@ def prepare(sweep: Sweep, out: Path, source: Path) -> None:
 
 
 def run_sweep(
-    sweep: Sweep, out: Path, source: Path, backend: str | None, workers: int, quiet: bool = False
+    sweep: Sweep,
+    out: Path,
+    source: Path,
+    backend: str | None,
+    workers: int | None,
+    quiet: bool = False,
 ) -> int:
-    """Run every point not yet evaluated; 0 when all are done, 1 when some failed."""
+    """Run every point not yet evaluated; 0 when all are done, 1 when some failed.
+    ``workers``: points at a time (None: this machine's cores, or Ray's CPUs)."""
     prepare(sweep, out, source)
     out = out.resolve()  # on a cluster a Ray worker works in another folder
     jobs = [(p.values, str(out / p.name), sweep.evaluate) for p in sweep.points]
-    runner: _Local | _Ray = _Ray(backend) if backend else _Local(workers)
+    runner: _Local | _Ray = (
+        _Ray(backend, workers) if backend else _Local(workers or os.cpu_count() or 1)
+    )
 
     def say(text: str) -> None:
         if not quiet:
@@ -693,7 +712,11 @@ def parser() -> argparse.ArgumentParser:
         help="run on Ray: 'auto' (the default) starts a local instance, an address joins a "
         "cluster (needs omega-rm[ray])",
     )
-    p.add_argument("--workers", type=int, help="points at a time on this machine (default: cores)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        help="points at a time (default: this machine's cores; with --ray, Ray's CPUs)",
+    )
     p.add_argument("--report", metavar="DIR", help="print and write DIR/report.md and report.csv")
     return p
 
@@ -714,15 +737,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         p.error("give a sweep file and --out DIR (or --report DIR)")
     if args.workers is not None and args.workers < 1:
         p.error(f"--workers must be at least 1, not {args.workers}")
-    if args.ray is not None and args.workers is not None:
-        p.error("--workers is for this machine; Ray uses its cluster's CPUs")
     if args.ray is not None and (problem := ray_missing()) is not None:
         p.error(problem)
     try:
         sweep = load_sweep(Path(args.sweep))
-        return run_sweep(
-            sweep, Path(args.out), Path(args.sweep), args.ray, args.workers or os.cpu_count() or 1
-        )
+        return run_sweep(sweep, Path(args.out), Path(args.sweep), args.ray, args.workers)
     except SweepError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -115,10 +115,23 @@ def _decide(
     }
 
 
+#: A check's text line is cut beyond this many characters (a generated machine's witness
+#: runs to thousands); ``--json`` keeps every detail whole.
+DETAIL_LIMIT = 300
+
+
+def _short(detail: str) -> str:
+    if len(detail) <= DETAIL_LIMIT:
+        return detail
+    cut = detail.rfind(" ", 0, DETAIL_LIMIT)  # at a word (a valuation) boundary
+    head = detail[: cut if cut > 0 else DETAIL_LIMIT]
+    return f"{head} ... ({len(detail):,} characters in all; --json gives them whole)"
+
+
 def _print_text(report: CheckReport, decision: dict[str, object] | None) -> None:
     print(_describe(report.machine))
     for result in report.results:
-        print(f"  {result.status:4s}  {result.name}: {result.detail}")
+        print(f"  {result.status:4s}  {result.name}: {_short(result.detail)}")
     print(
         "well-formed"
         if report.well_formed

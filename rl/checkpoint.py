@@ -34,8 +34,30 @@ def write_text_atomic(path: str | Path, text: str) -> None:
     tmp.replace(target)
 
 
+class CheckpointDamaged(ValueError):
+    """A file that :func:`save_atomic` wrote whole is no longer whole."""
+
+
 def load(path: str | Path) -> dict[str, Any]:
+    """What :func:`save_atomic` wrote; :class:`CheckpointDamaged` names a file that is
+    empty, cut short or otherwise not a PyTorch file (rather than the reader's error)."""
+    import pickle
+
     import torch
 
-    state: dict[str, Any] = torch.load(path, map_location="cpu", weights_only=False)
+    source = Path(path)
+    size = source.stat().st_size  # OSError (missing, unreadable) as it is
+    if size == 0:
+        raise CheckpointDamaged(f"{source} is empty (0 bytes): it was cut outside training")
+    try:
+        state: dict[str, Any] = torch.load(source, map_location="cpu", weights_only=False)
+    except (EOFError, RuntimeError, pickle.UnpicklingError, OSError) as error:
+        # save_atomic writes whole files only, so a file that reads as cut short or
+        # garbled was changed after it was written (a copy cut off, a full disk)
+        first = str(error).splitlines()[0].split(". ")[0] if str(error) else type(error).__name__
+        raise CheckpointDamaged(
+            f"{source} is damaged or cut short ({size:,} bytes): PyTorch cannot read it "
+            f"({first}); checkpoints are written whole, so it was changed after training "
+            "wrote it"
+        ) from error
     return state

@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args, get_origin, get_type_hints
 
 import gymnasium as gym
 import numpy as np
@@ -127,6 +127,15 @@ class DQNConfig:
     #: > 0: training ends with the episode in which the run's actions reach this (a
     #: budget that, unlike wall clock, gives the same model at any speed or load).
     actions: int = 0
+    #: The reward-machine approaches' machine-state input: "one-hot" (the thesis) or
+    #: "features", the environment's own vector per state (RewardMachineEnv's
+    #: ``state_features``), which the Trainer checks the env has.
+    machine_input: Literal["one-hot", "features"] = "one-hot"
+    #: The reward-machine approaches act only among the actions ``info["action_mask"]``
+    #: allows and bootstrap only over those each experience's next state allows (its
+    #: own machine state's: RewardMachineEnv's ``action_mask_of``); the basic
+    #: approach's ``mask`` decides its own.
+    act_mask: bool = False
 
     @staticmethod
     def preset(approach: Approach, variant: str = "thesis") -> DQNConfig:
@@ -177,7 +186,19 @@ def override_value(field: str, value: object) -> object:
         value = float(value)  # type: ignore[arg-type]
     if type(value) is not type(default):
         raise ValueError(f"{field} must be like {default!r}, not {value!r}")
+    choices = CHOICES.get(field)
+    if choices and value not in choices:
+        raise ValueError(f"{field} must be one of {', '.join(map(repr, choices))}, not {value!r}")
     return value
+
+
+def _choices() -> dict[str, tuple[object, ...]]:
+    hints = get_type_hints(DQNConfig)
+    return {name: get_args(t) for name, t in hints.items() if get_origin(t) is Literal}
+
+
+#: The values a DQNConfig field of a Literal type may take.
+CHOICES = _choices()
 
 
 def layout(inputs: int, outputs: int, config: DQNConfig) -> Layout:
@@ -230,14 +251,26 @@ class Trainer:
             stale.unlink()
         self.throughput = throughput or _default_throughput
         self.review_env = review_env or env
-        _check_schedule(config)
+        check_config(config)
         if (config.guide_probability or config.demonstration_weight) and guide is None:
             raise ValueError("guide_probability or demonstration_weight > 0 needs a guide policy")
         self.guide = guide
+        encoded = env.encoded if isinstance(env, RewardMachineEnv) else None
+        if config.machine_input != "one-hot" and encoded != config.machine_input:
+            raise ValueError(
+                f"machine_input={config.machine_input!r} needs a RewardMachineEnv with "
+                "state_features"
+            )
+        if config.machine_input == "one-hot" and encoded not in (None, "one-hot"):
+            raise ValueError("the env encodes machine states by features: machine_input='features'")
         if config.crm_samples:
             if not isinstance(env, RewardMachineEnv):
                 raise ValueError("crm_samples needs a reward machine: not the basic approach")
             env.sample_counterfactuals(config.crm_samples)
+        if isinstance(env, RewardMachineEnv):
+            if config.act_mask and env.action_mask_of is None:
+                raise ValueError("act_mask needs a RewardMachineEnv with action_mask_of")
+            env.record_masks(config.act_mask)
         self.rng = random.Random(config.seed)
         self.np_rng = np.random.default_rng(config.seed)
         space = env.observation_space
@@ -255,14 +288,17 @@ class Trainer:
         self.env_columns = self.input_size
         self.machine_columns = 0
         if isinstance(env, RewardMachineEnv):
-            self.machine_columns = len(env.machine_states)
+            self.machine_columns = env.machine_encoding.shape[1]
             self.env_columns -= self.machine_columns
-        # One-hot rows of the machine states; the last row (index -1) is F's zeros.
-        self._one_hot = np.vstack(
-            [np.eye(self.machine_columns, dtype=np.float32), np.zeros(self.machine_columns)]
-        ).astype(np.float32)
+        # The machine states' input rows; the last row (index -1) is F's zeros.
+        self._machine_rows = (
+            env.machine_encoding
+            if isinstance(env, RewardMachineEnv)
+            else np.zeros((1, 0), dtype=np.float32)
+        )
         # Shaping potentials per machine state; the last entry (index -1) is F's 0.
-        self._phi = np.zeros(self.machine_columns + 1, dtype=np.float32)
+        n_states = len(env.machine_states) if isinstance(env, RewardMachineEnv) else 0
+        self._phi = np.zeros(n_states + 1, dtype=np.float32)
         if config.shaping_gamma:
             if not 0 < config.shaping_gamma < 1:
                 raise ValueError(f"shaping_gamma must be in (0, 1), not {config.shaping_gamma}")
@@ -366,7 +402,8 @@ class Trainer:
     # ------------------------------------------------------------------ acting
     def _mask(self, info: dict[str, Any]) -> np.ndarray[Any, Any]:
         c = self.config
-        if c.approach == "basic" and c.mask != "none" and "action_mask" in info:
+        wanted = c.mask != "none" if c.approach == "basic" else c.act_mask
+        if wanted and "action_mask" in info:
             return np.asarray(info["action_mask"], dtype=bool)
         return np.ones(self.n_actions, dtype=bool)
 
@@ -387,11 +424,18 @@ class Trainer:
         return int(np.argmax(np.where(mask, q, -np.inf)))
 
     # ------------------------------------------------------------------ learning
+    @property
+    def _bootstrap(self) -> str:
+        """How the bootstrap target treats disallowed next actions (see ``mask``)."""
+        c = self.config
+        if c.approach == "basic":
+            return c.mask
+        return "neg-inf" if c.act_mask else "none"
+
     def train_step(self) -> float:
         """One gradient step on a sampled batch; returns the loss."""
         c = self.config
-        masked = c.approach == "basic" and c.mask != "none"
-        batch = self.memory.sample(c.batch_size, self.np_rng, masks=masked)
+        batch = self.memory.sample(c.batch_size, self.np_rng, masks=self._bootstrap != "none")
         with np.errstate(invalid="ignore", over="ignore"):  # a non-finite loss is caught below
             loss = self._loss_and_gradients(batch)
         if not math.isfinite(loss):
@@ -409,13 +453,14 @@ class Trainer:
         next_inputs = batch["next_inputs"]
         masks = batch.get("next_masks")
         next_q = self.target.forward(next_inputs)
+        mode = self._bootstrap
         if c.double_dqn:
-            if masks is not None and c.mask == "multiply":
+            if masks is not None and mode == "multiply":
                 next_q = next_q * masks  # the thesis's multiply layer
             choice = select(self.q.forward(next_inputs), masks, "neg-inf")
             best = next_q[np.arange(len(choice)), choice]
         else:
-            best = masked_max(next_q, masks, c.mask)
+            best = masked_max(next_q, masks, mode)
         gamma = np.float32(c.gamma)
         discount = np.power(gamma, batch["durations"]) if c.time_discount else gamma
         target = batch["rewards"] + np.where(batch["terminals"], 0.0, discount * best)
@@ -465,7 +510,13 @@ class Trainer:
             experts = np.where([e.machine == real for e in info["experiences"]], expert, -1).astype(
                 np.int64
             )
-        self.memory.add_many(*rows, experts)
+        masks = None
+        if self.config.act_mask:
+            all_allowed = np.ones(self.n_actions, np.bool_)
+            masks = np.stack(
+                [all_allowed if e.next_mask is None else e.next_mask for e in info["experiences"]]
+            )
+        self.memory.add_many(*rows, experts, masks)
         return len(rows[1])
 
     def experience_rows(
@@ -482,16 +533,16 @@ class Trainer:
         rewards, next inputs (zeros where terminal), terminal flags, durations; with
         ``cut``, the real machine state's experience is terminal."""
         experiences = info["experiences"]
-        one_hot = self._one_hot
+        rows = self._machine_rows
         machines = np.fromiter((e.machine for e in experiences), np.int64)
         next_machines = np.fromiter((e.next_machine for e in experiences), np.int64)
         terminal = np.fromiter((e.terminal for e in experiences), np.bool_)
         if cut:
             assert isinstance(self.env, RewardMachineEnv)
             terminal |= machines == self.env.machine_index[info["rm_state"]]
-        inputs = np.hstack([np.stack([e.observation for e in experiences]), one_hot[machines]])
+        inputs = np.hstack([np.stack([e.observation for e in experiences]), rows[machines]])
         next_inputs = np.hstack(
-            [np.stack([e.next_observation for e in experiences]), one_hot[next_machines]]
+            [np.stack([e.next_observation for e in experiences]), rows[next_machines]]
         )
         next_inputs[terminal] = 0.0
         rewards = np.fromiter((e.reward for e in experiences), np.float32)
@@ -814,8 +865,27 @@ def paired_difference(scores: Sequence[float], reference: Sequence[float]) -> di
     }
 
 
+def check_config(c: DQNConfig) -> None:
+    """The fields' ranges and choices, and the fields that only a reward-machine
+    approach has (ValueError names the field), before any run folder exists."""
+    _check_schedule(c)
+    if c.approach == "basic":
+        if c.machine_input != "one-hot":
+            raise ValueError(
+                "machine_input is for the reward-machine approaches: the basic approach "
+                "has no machine state (its grippers are in the observation)"
+            )
+        if c.act_mask:
+            raise ValueError("act_mask is for the reward-machine approaches; basic has mask")
+
+
 def _check_schedule(c: DQNConfig) -> None:
-    """The new fields' ranges (ValueError names the field)."""
+    """The fields' ranges and choices (ValueError names the field)."""
+    for name, choices in CHOICES.items():
+        if getattr(c, name) not in choices:
+            raise ValueError(
+                f"{name} must be one of {', '.join(map(repr, choices))}, not {getattr(c, name)!r}"
+            )
     for name in ("crm_samples", "livelock_actions", "actions", "demonstration_decay_actions"):
         value = getattr(c, name)
         if not isinstance(value, int) or isinstance(value, bool) or value < 0:

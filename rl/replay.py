@@ -55,8 +55,7 @@ class ReplayMemory:
         self.next_inputs[i] = next_inputs
         self.terminals[i] = terminal
         self.durations[i] = duration
-        if next_mask is not None:
-            self.next_masks[i] = next_mask
+        self.next_masks[i] = True if next_mask is None else next_mask
         self.position = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
         self.added += 1
@@ -72,6 +71,7 @@ class ReplayMemory:
         terminals: NDArray[np.bool_],
         durations: NDArray[np.float32],
         experts: NDArray[np.int64] | None = None,
+        next_masks: NDArray[np.bool_] | None = None,
     ) -> None:
         """Add ``len(actions)`` experiences at once (rows in order, as ``add`` would)."""
         k = len(actions)
@@ -89,6 +89,7 @@ class ReplayMemory:
             self.terminals[lo:hi] = terminals[src]
             self.durations[lo:hi] = durations[src]
             self.experts[lo:hi] = -1 if experts is None else experts[src]
+            self.next_masks[lo:hi] = True if next_masks is None else next_masks[src]
         self.position = (i + k) % self.capacity
         self.size = min(self.size + k, self.capacity)
         self.added += k

@@ -3,7 +3,7 @@ labelling function L(u, s, a, s'), with counterfactual experiences (CRM)."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
@@ -15,6 +15,8 @@ from rewardmachines import RewardMachine, RewardMachineError
 
 Labelling = Callable[[str, Any, int, Any], frozenset[str] | set[str]]
 StateOf = Callable[[Any, dict[str, Any]], Any]
+#: The actions allowed in structured env state ``s`` when the machine is in ``u``.
+ActionMaskOf = Callable[[str, Any], Sequence[bool] | NDArray[np.bool_]]
 Mode = Literal["adjusted", "original"]
 CRMSource = Literal["thesis", "exact"]
 
@@ -46,6 +48,8 @@ class Experience:
     next_machine: int
     terminal: bool
     duration: float
+    #: The actions allowed after the experience (None: not recorded, or terminal).
+    next_mask: NDArray[np.bool_] | None = None
 
 
 def _state_from_observation(observation: Any, info: dict[str, Any]) -> Any:
@@ -53,8 +57,10 @@ def _state_from_observation(observation: Any, info: dict[str, Any]) -> Any:
 
 
 class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
-    """Observation: the environment's (a 1-D Box) followed by a one-hot of the machine
-    state among U \\ F. Reward: δ_r. Two modes:
+    """Observation: the environment's (a 1-D Box) followed by the machine state's
+    encoding: a one-hot among U \\ F, or with ``state_features`` each state's own
+    feature vector (for example the factors of a product machine, so that a network
+    generalises across states that share them). Reward: δ_r. Two modes:
 
     - ``original`` (thesis Algorithm 3): entering F ends the episode (``terminated``);
     - ``adjusted`` (Algorithm 4): the experience entering F is terminal for learning
@@ -82,6 +88,8 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         exact: ExactCounterfactuals | None = None,
         state_of: StateOf | None = None,
         crm_samples: int = 0,
+        state_features: Mapping[str, Sequence[float]] | None = None,
+        action_mask_of: ActionMaskOf | None = None,
     ) -> None:
         super().__init__(env)
         if mode not in ("adjusted", "original"):
@@ -103,16 +111,21 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         self.state_of = state_of or _state_from_observation
         self.machine_states = machine.non_terminal
         self.crm_samples = 0
+        self.action_mask_of = action_mask_of
+        self.masks_recorded = False
         self._crm_rng = np.random.default_rng(0)
         self.sample_counterfactuals(crm_samples)
         self.machine_index = {u: i for i, u in enumerate(self.machine_states)}
-        k = len(self.machine_states)
+        #: One row per non-terminal machine state, then F's row of zeros (index -1).
+        self.machine_encoding = _encoding(self.machine_states, state_features)
+        self.encoded: Literal["one-hot", "features"] = (
+            "one-hot" if state_features is None else "features"
+        )
         self.observation_space = gym.spaces.Box(
-            np.concatenate([space.low, np.zeros(k)]).astype(np.float32),
-            np.concatenate([space.high, np.ones(k)]).astype(np.float32),
+            np.concatenate([space.low, self.machine_encoding.min(axis=0)]).astype(np.float32),
+            np.concatenate([space.high, self.machine_encoding.max(axis=0)]).astype(np.float32),
             dtype=np.float32,
         )
-        self._eye = np.eye(k, dtype=np.float32)
         self.u = machine.initial
         self._state: Any = None
         self._env_obs: NDArray[np.float32] | None = None
@@ -125,11 +138,17 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
             raise ValueError(f"crm_samples must be a non-negative integer, not {samples!r}")
         self.crm_samples = samples
 
+    def record_masks(self, on: bool = True) -> None:
+        """Give each experience the actions allowed in its next state (for a masked
+        bootstrap); needs ``action_mask_of``."""
+        if on and self.action_mask_of is None:
+            raise ValueError("recording action masks needs action_mask_of (the allowed actions)")
+        self.masks_recorded = on
+
     def observation_of(self, env_obs: Any, u: str) -> NDArray[np.float32]:
-        """The environment's observation and the one-hot of ``u`` (zeros for u in F)."""
-        index = self.machine_index.get(u)
-        one_hot = self._eye[index] if index is not None else np.zeros(len(self._eye), np.float32)
-        return np.concatenate([np.asarray(env_obs, dtype=np.float32), one_hot])
+        """The environment's observation and the encoding of ``u`` (zeros for u in F)."""
+        code = self.machine_encoding[self.machine_index.get(u, -1)]
+        return np.concatenate([np.asarray(env_obs, dtype=np.float32), code])
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -221,6 +240,10 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
             label = frozenset(self.labelling(u, s, action, s_u))
             reached, reward = self._delta(u, label)
             terminal = reached in self.machine.terminal
+            next_mask = None
+            if self.masks_recorded and not terminal:
+                assert self.action_mask_of is not None
+                next_mask = np.asarray(self.action_mask_of(reached, s_u), dtype=np.bool_)
             result.append(
                 Experience(
                     env_obs,
@@ -231,6 +254,7 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
                     -1 if terminal else self.machine_index[reached],
                     terminal,
                     duration_u,
+                    next_mask,
                 )
             )
         return result
@@ -277,3 +301,27 @@ class RewardMachineEnv(gym.Wrapper[NDArray[np.float32], int, Any, int]):
         start = int(len(self.trace) * (1 - tail))
         inf = frozenset(self.trace[start:])
         return inf in self.machine.accepting, inf
+
+
+def _encoding(
+    states: Sequence[str], features: Mapping[str, Sequence[float]] | None
+) -> NDArray[np.float32]:
+    """The machine-state rows of the observation (see :class:`RewardMachineEnv`)."""
+    if features is None:
+        return np.vstack([np.eye(len(states)), np.zeros(len(states))]).astype(np.float32)
+    missing = [u for u in states if u not in features]
+    if missing:
+        raise ValueError(f"state_features: no features for machine state {missing[0]!r}")
+    rows = [np.asarray(features[u], dtype=np.float64) for u in states]
+    width = {row.shape for row in rows}
+    if len(width) != 1 or len(rows[0].shape) != 1 or not rows[0].size:
+        raise ValueError(
+            "state_features: every machine state needs a vector of the same non-zero length"
+        )
+    matrix = np.vstack(rows)
+    if not np.isfinite(matrix).all():
+        raise ValueError("state_features: features must be finite numbers")
+    if len({row.tobytes() for row in matrix}) < len(states):
+        # Two states the network cannot tell apart would share their Q-values.
+        raise ValueError("state_features: two machine states have the same features")
+    return np.vstack([matrix, np.zeros(matrix.shape[1])]).astype(np.float32)

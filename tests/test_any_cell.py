@@ -251,7 +251,8 @@ def test_the_auto_preset_follows_the_rule() -> None:
     from gantry.presets import actions_per_part
 
     thesis = auto_config("adjusted", CellConfig())
-    assert thesis.epsilon_decay_actions == 30_000 and thesis.crm_samples == 9
+    assert thesis.epsilon_decay_actions == 30_000 and thesis.crm_samples == 1
+    assert thesis.machine_input == "features" and thesis.act_mask
     assert thesis.guide_probability == 0.5 and thesis.review_episodes == 20
     assert thesis.demonstration_weight == 1.0 and thesis.demonstration_decay_actions == 60_000
     assert thesis.livelock_actions == max(20, math.ceil(4 * actions_per_part(CellConfig())))
@@ -261,9 +262,10 @@ def test_the_auto_preset_follows_the_rule() -> None:
     ratio = actions_per_part(large) / actions_per_part(CellConfig())
     assert scaled.epsilon_decay_actions == int(round(30_000 * max(1.0, ratio), -3))
     original = auto_config("original", large)
-    assert original.approach == "original" and original.crm_samples == 9
+    assert original.approach == "original" and original.crm_samples == 1
     basic = auto_config("basic", large)
     assert basic.approach == "basic" and basic.crm_samples == 0 and basic.mask == "neg-inf"
+    assert basic.machine_input == "one-hot" and not basic.act_mask
 
 
 def test_preset_names_are_checked() -> None:
@@ -279,7 +281,8 @@ def test_an_auto_run_keeps_its_budget_across_a_resume(tmp_path: Path) -> None:
     assert train_main(argv) == 0
     settings = json.loads((out / "settings.json").read_text())
     assert settings["preset"] == "auto" and settings["dqn"]["actions"] == 600
-    assert settings["dqn"]["crm_samples"] == 9 and settings["minutes"] is None
+    assert settings["dqn"]["crm_samples"] == 1 and settings["minutes"] is None
+    assert settings["dqn"]["machine_input"] == "features" and settings["dqn"]["act_mask"]
     done = len(records(out))
     assert train_main(["--resume", "--out", str(out)]) == 0  # spent: nothing more
     assert len(records(out)) == done
@@ -416,3 +419,135 @@ def test_ctrl_c_while_the_libraries_load_is_one_line(
         run_command("gantry.experiments", "train_main")
     assert exit_info.value.code == 130
     assert capsys.readouterr().err.strip() == "interrupted"
+
+
+# ---------------------------------------------------------------- machine input and masking
+
+
+def test_feature_input_gives_each_state_its_grippers_contents() -> None:
+    cell = load_cell("flow-shop")
+    env = make_env("adjusted", "thesis", cell, machine_input="features")
+    assert isinstance(env, RewardMachineEnv) and env.encoded == "features"
+    width = len(cell.layout.contents) * cell.grippers
+    assert env.machine_encoding.shape == (len(env.machine_states) + 1, width)
+    assert not env.machine_encoding[-1].any()  # F's row
+    # one content per gripper, and no two states alike
+    assert (env.machine_encoding[:-1].sum(axis=1) == cell.grippers).all()
+    assert len({row.tobytes() for row in env.machine_encoding}) == len(env.machine_encoding)
+    obs, info = env.reset(seed=2)
+    assert env.observation_space.contains(obs)
+    code = env.machine_encoding[env.machine_index[info["rm_state"]]]
+    assert np.array_equal(obs[-width:], code)
+
+
+@pytest.mark.parametrize(
+    ("features", "message"),
+    [
+        ({}, "no features for machine state"),
+        ("ragged", "same non-zero length"),
+        ("nan", "finite"),
+        ("same", "same features"),
+    ],
+)
+def test_bad_state_features_are_refused(features: Any, message: str) -> None:
+    machine_env = make_env("adjusted")
+    assert isinstance(machine_env, RewardMachineEnv)
+    states = machine_env.machine_states
+    if features == "ragged":
+        features = {u: [1.0] * (1 + i % 2) for i, u in enumerate(states)}
+    elif features == "nan":
+        features = {u: [float(i), math.nan] for i, u in enumerate(states)}
+    elif features == "same":
+        features = {u: [1.0] for u in states}
+    with pytest.raises(ValueError, match=message):
+        RewardMachineEnv(
+            machine_env.env,
+            machine_env.machine,
+            machine_env.labelling,
+            state_of=lambda obs, info: info["state"],
+            state_features=features,
+        )
+
+
+def test_the_trainer_checks_the_machine_input_against_the_env(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="needs a RewardMachineEnv with state_features"):
+        Trainer(make_env("adjusted"), small(machine_input="features"), tmp_path / "a")
+    features = make_env("adjusted", machine_input="features")
+    with pytest.raises(ValueError, match="machine_input='features'"):
+        Trainer(features, small(), tmp_path / "b")
+    trainer = Trainer(features, small(machine_input="features", actions=300), tmp_path / "c")
+    trainer.train()
+    assert trainer.machine_columns == features.machine_encoding.shape[1]
+
+
+def test_act_mask_keeps_a_machine_approach_to_allowed_actions(tmp_path: Path) -> None:
+    env = make_env("adjusted")
+    trainer = Trainer(env, small(act_mask=True), tmp_path)
+    obs, info = env.reset(seed=4)
+    mask = trainer._mask(info)
+    assert mask.tolist() == list(info["action_mask"]) and not mask.all()
+    for epsilon in (1.0, 0.0):  # exploring and exploiting
+        trainer.epsilon = epsilon
+        assert all(mask[trainer.act(obs, mask, info=info)] for _ in range(50))
+    assert Trainer(env, small(), tmp_path / "plain")._mask(info).all()
+
+
+@pytest.mark.parametrize("cell", ["thesis", "three-stations", "large"])
+def test_the_labellings_action_mask_is_the_cells_for_the_real_machine_state(cell: str) -> None:
+    env = make_env("adjusted", "thesis", load_cell(cell))
+    assert isinstance(env, RewardMachineEnv) and env.action_mask_of is not None
+    rng = np.random.default_rng(1)
+    _, info = env.reset(seed=3)
+    for _ in range(1500):
+        allowed = np.flatnonzero(info["action_mask"])
+        wrong = rng.random() < 0.05  # now and then an error, to pass through F
+        action = int(rng.integers(env.action_space.n) if wrong else rng.choice(allowed))
+        _, _, _, truncated, info = env.step(action)
+        if env.u in env.machine_index:
+            assert env.action_mask_of(env.u, info["state"]) == list(map(bool, info["action_mask"]))
+        if truncated:
+            _, info = env.reset(seed=4)
+
+
+def test_act_mask_bootstraps_over_each_experiences_own_allowed_actions(tmp_path: Path) -> None:
+    env = make_env("adjusted", "thesis", load_cell("three-stations"))
+    assert isinstance(env, RewardMachineEnv)
+    trainer = Trainer(env, small(act_mask=True, crm_samples=5), tmp_path)
+    assert env.masks_recorded and trainer._bootstrap == "neg-inf"
+    _, info = env.reset(seed=2)
+    _, _, _, _, info = env.step(int(np.flatnonzero(info["action_mask"])[0]))
+    stored = trainer.remember(np.zeros(1), 0, 0.0, np.zeros(1), info, False)
+    masks = trainer.memory.next_masks[:stored]
+    for experience, mask in zip(info["experiences"], masks, strict=True):
+        if experience.terminal:
+            assert mask.all()
+        else:
+            u = env.machine_states[experience.next_machine]
+            assert mask.tolist() == env.labelling.action_mask(u, info["state"])  # type: ignore[attr-defined]
+    # counterfactual grippers allow other actions than the real ones
+    assert len({m.tobytes() for m in masks}) > 1
+    batch = trainer.memory.sample(8, np.random.default_rng(0))
+    assert "next_masks" in batch
+    plain = Trainer(make_env("adjusted"), small(), tmp_path / "plain")
+    assert not plain.env.masks_recorded and plain._bootstrap == "none"  # type: ignore[attr-defined]
+
+
+def test_act_mask_needs_the_allowed_actions(tmp_path: Path) -> None:
+    env = make_env("adjusted")
+    assert isinstance(env, RewardMachineEnv)
+    bare = RewardMachineEnv(
+        env.env, env.machine, env.labelling, crm="thesis", state_of=lambda obs, info: info["state"]
+    )
+    with pytest.raises(ValueError, match="act_mask needs a RewardMachineEnv with action_mask_of"):
+        Trainer(bare, small(act_mask=True), tmp_path)
+
+
+def test_a_choice_field_refuses_a_value_outside_its_choices(tmp_path: Path) -> None:
+    from rl.dqn import CHOICES, override_value
+
+    assert CHOICES["machine_input"] == ("one-hot", "features")
+    assert "none" in CHOICES["mask"]
+    with pytest.raises(ValueError, match="mask must be one of"):
+        override_value("mask", "bogus")
+    with pytest.raises(ValueError, match="machine_input must be one of"):
+        Trainer(make_env("adjusted"), small(machine_input="bits"), tmp_path)  # type: ignore[arg-type]

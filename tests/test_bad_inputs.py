@@ -139,9 +139,9 @@ def _damaged(what: str) -> Callable[[Path, Path], Path]:
 
 
 RESUME = [
-    ("checkpoint-empty", "cannot resume"),
-    ("checkpoint-garbage", "cannot resume"),
-    ("checkpoint-truncated", "cannot resume"),
+    ("checkpoint-empty", "cannot resume: {run}/checkpoint.pt is empty (0 bytes)"),
+    ("checkpoint-garbage", "checkpoint.pt is damaged or cut short (9 bytes)"),
+    ("checkpoint-truncated", "checkpoint.pt is damaged or cut short ("),
     ("settings-truncated", "settings.json cannot be read"),
     ("metrics-corrupt", "line 1: not the record of episode 0"),
 ]
@@ -158,7 +158,7 @@ def test_gantry_train_resume_of_a_damaged_run(
         code = int(stopped.code or 0)
     assert code == 2
     err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
+    assert message.format(run=copy) in err and "Traceback" not in err
 
 
 EVAL: list[tuple[str, Callable[[Path, Path], list[str]], str]] = [
@@ -248,6 +248,24 @@ def test_gantry_sim(argv: list[str], message: str, capsys: pytest.CaptureFixture
         sim_main(argv)
     assert stopped.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_bound_limit_holds_for_the_optimal_cycle_too(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import gantry.bound
+
+    monkeypatch.setattr(gantry.bound, "_BOUNDS", {})  # as in a fresh process
+    argv = ["--policy", "optimal-cycle", "--episodes", "1", "--bound-limit", "10"]
+    assert sim_main(argv) == 2
+    assert "more than 10 states" in capsys.readouterr().err
+    argv[-1] = "100000"  # enough: the policy plays the bound found under this limit
+    assert sim_main(argv) == 0
+    out, err = capsys.readouterr()
+    assert "policy optimal-cycle" in out
+    # the search says how far it got (it takes a minute or more on larger cells)
+    assert "throughput bound: 20,000 states expanded" in err
+    assert "throughput bound: iteration 1\n" in err
 
 
 def test_rm_check_into_a_closed_pipe_ends_quietly() -> None:

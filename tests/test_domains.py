@@ -133,3 +133,62 @@ def test_a_one_hot_cell_names_the_same_cell_and_labels() -> None:
     for action in (1, 1):  # right, right: onto the decoration at (4, 1)
         _, _, terminated, _, info = env.step(action)
     assert info["label"] == frozenset({"decoration"}) and terminated
+
+
+def _shortest_success(machine: object) -> int | None:
+    """Steps of the shortest route from the start that ends with a positive reward."""
+    from collections import deque
+
+    from rewardmachines import RewardMachine
+
+    assert isinstance(machine, RewardMachine)
+    start = (office.START, machine.initial)
+    seen, queue = {start: 0}, deque([start])
+    while queue:
+        cell, u = queue.popleft()
+        for action in range(4):
+            nxt = office.move(cell, action)
+            v, reward = machine.delta(u, frozenset(office.labelling(u, cell, action, nxt)))
+            if v in machine.terminal:
+                if reward > 0:
+                    return seen[(cell, u)] + 1
+                continue
+            if (nxt, v) not in seen:
+                seen[(nxt, v)] = seen[(cell, u)] + 1
+                queue.append((nxt, v))
+    return None
+
+
+@pytest.mark.parametrize(
+    ("task", "ours", "published"),
+    [("coffee", 15, 11), ("mail", 29, 23), ("coffee-mail", 29, 23), ("patrol", 30, 25)],
+)
+def test_the_published_decoration_rule_shortens_the_successful_routes(
+    task: str, ours: int, published: int
+) -> None:
+    assert _shortest_success(office.office_machine(task)) == ours
+    machine = office.office_machine(task, "published")
+    assert _shortest_success(machine) == published
+    assert check(machine).well_formed
+    # only the last machine state pays for a decoration; earlier ones still break
+    paying = {t.source for t in machine.transitions if "decoration" in t.label() and t.reward}
+    assert len(paying) == 1 and all(
+        t.target == "broke"
+        for t in machine.transitions
+        if "decoration" in t.label() and t.source not in paying
+    )
+
+
+def test_an_unknown_office_rule_is_an_error() -> None:
+    with pytest.raises(ValueError, match="unknown rule 'spot'; choose from ours, published"):
+        office.office_machine("coffee", "spot")
+
+
+def test_the_published_rule_gives_the_published_normalisation() -> None:
+    # the published constant for the coffee task is 0.0729 per step (epsilon 0.1)
+    model, machine = office.model(), office.office_machine("coffee", "published")
+    q = optimal_q(model, machine, 0.9, tolerance=1e-6)
+    value = epsilon_greedy_reward_per_step(
+        model, machine, q, epsilon=0.1, episodes=4000, horizon=1000, seed=7
+    )
+    assert abs(value - 0.0729) < 0.002

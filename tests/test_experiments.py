@@ -132,6 +132,11 @@ def test_tabular_learner_trains_evaluates_and_resumes(
         (["--preset", "auto", "--learner", "tabular"], "--preset auto is for --learner dqn"),
         (["--actions", "0"], "--actions must be at least 1"),
         (["--actions", "5", "--episodes", "3"], "not allowed with argument"),
+        (["--set", 'mask="bogus"'], "mask must be one of 'multiply', 'neg-inf', 'none'"),
+        (["--set", 'machine_input="bits"'], "machine_input must be one of"),
+        (["--approach", "basic", "--set", 'machine_input="features"'], "no machine state"),
+        (["--approach", "basic", "--set", "act_mask=true"], "act_mask is for the reward-machine"),
+        (["--set", "crm_samples=-2"], "crm_samples must be a non-negative integer"),
     ],
 )
 def test_train_refuses_bad_values(
@@ -348,3 +353,50 @@ def test_a_wall_clock_budget_is_the_runs_total_across_resumes(tmp_path: Path) ->
     budget = spent_seconds(out, 3) / 60 / 2  # half of what was spent: nothing is left
     assert train_main(["--resume", "--minutes", str(budget), "--out", str(out)]) == 0
     assert len((out / "metrics.jsonl").read_text().splitlines()) == 3
+
+
+def _fake_run(folder: Path, seed: int, level: float, learning_rate: float = 0.001) -> str:
+    folder.mkdir(parents=True)
+    settings = {"approach": "adjusted", "preset": "auto", "cell": None}
+    settings["dqn"] = {"seed": seed, "learning_rate": learning_rate}
+    (folder / "settings.json").write_text(json.dumps(settings))
+    keys = {"memory_fills": 0, "epsilon": 0.1, "duration": 1200.0, "wall_seconds": 0.5}
+    rows = [
+        {"episode": i, "actions_total": 100 * i, "throughput": level if i else 0.0, **keys}
+        for i in range(300)
+    ]
+    (folder / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    return str(folder)
+
+
+def test_compare_draws_the_mean_and_band_over_seeds(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import numpy as np
+
+    from gantry.compare import band, groups, read_runs, run_settings, smoothing_alpha
+
+    dirs = [
+        _fake_run(tmp_path / "a0", 0, 100.0),
+        _fake_run(tmp_path / "a1", 1, 104.0),
+        _fake_run(tmp_path / "b0", 0, 50.0, learning_rate=0.01),  # another configuration
+    ]
+    runs = read_runs(dirs)
+    found = groups(runs, {Path(d).name: run_settings(Path(d)) for d in dirs})
+    assert found == {"adjusted auto (learning_rate=0.001)": ["a0", "a1"]}
+    mean, half = band([np.array([100.0, 100.0]), np.array([104.0, 108.0])])
+    assert mean.tolist() == [102.0, 104.0]
+    assert np.allclose(half, [12.706 * 2.0, 12.706 * 4.0])  # t(1) · sd / √2
+    out = tmp_path / "plots"
+    assert compare_main([*dirs, "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert (out / "seeds_throughput_vs_episodes.png").exists()
+    assert (out / "seeds_throughput_vs_wall_clock.png").exists()
+    assert "note: no Q-value figure for a0: its metrics hold no probe states" in printed
+    # the smoothing follows a short run: 300 episodes at 100 after a first one at 0
+    assert smoothing_alpha(8700) == 0.005 and smoothing_alpha(300) == pytest.approx(1 / 30)
+    from gantry.compare import exponential_smoothing
+
+    steps = [0.0] + [100.0] * 299
+    assert exponential_smoothing(steps, smoothing_alpha(300))[-1] > 99
+    assert exponential_smoothing(steps, 0.005)[-1] < 78  # the thesis's alpha lags here

@@ -164,3 +164,23 @@ def test_render_into_a_missing_folder_names_it(
     err = capsys.readouterr().err
     assert f"the folder {tmp_path / 'missing' / 'dir'} does not exist" in err
     assert "Errno" not in err
+
+
+def test_a_long_witness_is_cut_in_text_and_whole_in_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from gantry.machine import main as machine_main
+
+    path = tmp_path / "three-products.rm"
+    root = Path(__file__).resolve().parents[1]
+    cell = root / "benchmarks" / "cells" / "unseen" / "three-products.toml"
+    assert machine_main([str(cell), "-o", str(path)]) == 0
+    capsys.readouterr()
+    code, out, _ = run(rm_check, [str(path)], capsys)
+    assert code == 0
+    assert max(map(len, out.splitlines())) < 400
+    line = next(x for x in out.splitlines() if "language non-empty" in x)
+    assert line.endswith("characters in all; --json gives them whole)")
+    code, out, _ = run(rm_check, [str(path), "--json"], capsys)
+    checks = {c["check"]: c for c in json.loads(out)["checks"]}
+    assert len(checks["language non-empty"]["detail"]) > 1000

@@ -89,11 +89,16 @@ def test_bad_sweep_files_are_errors(
     assert message.split(":")[0] in capsys.readouterr().err
 
 
-def test_local_and_ray_give_the_same_runs_and_a_rerun_resumes(tmp_path: Path) -> None:
+def test_local_and_ray_give_the_same_runs_and_a_rerun_resumes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     pytest.importorskip("ray")
     path = write(tmp_path, TINY)
     assert main([str(path), "--out", str(tmp_path / "local"), "--workers", "2"]) == 0
-    assert main([str(path), "--out", str(tmp_path / "ray"), "--ray"]) == 0
+    capsys.readouterr()
+    # --workers limits Ray too: a local instance of that many CPUs
+    assert main([str(path), "--out", str(tmp_path / "ray"), "--ray", "--workers", "1"]) == 0
+    assert "points on Ray (auto), 1 at a time" in capsys.readouterr().out
     assert results(tmp_path / "local") == results(tmp_path / "ray")
     # a rerun skips what is done; a point interrupted after training is evaluated again,
     # one interrupted during training resumes from its checkpoint

@@ -9,6 +9,7 @@ machines in ``rl/domains/machines/``; :data:`OFFICE_TASKS` names them.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 from typing import Any
 
@@ -51,9 +52,49 @@ OFFICE_TASKS: dict[str, str] = {
 }
 
 
-def office_machine(task: str) -> RewardMachine:
-    """The reward machine of an office task (see :data:`OFFICE_TASKS`)."""
-    return task_machine("office", OFFICE_TASKS, task)
+#: How stepping on a decoration ends a task: "ours" (the machine files: it enters
+#: ``broke``, reward 0) or "published", the published code's rule (below).
+RULES = ("ours", "published")
+
+
+def office_machine(task: str, rule: str = "ours") -> RewardMachine:
+    """The reward machine of an office task (see :data:`OFFICE_TASKS`), under ``rule``.
+
+    ``"published"``: in the published reward-machine code a label that matches no edge
+    sends the run to the terminal index -1, and the reward is looked up by target,
+    ``delta_r[u][-1]``; so in a state with an edge into the goal (the task's last
+    machine state) stepping on a decoration pays the goal's reward and ends the episode
+    as a success. This machine does that openly: there, the decoration edge leads to the
+    goal with its reward; elsewhere it still enters ``broke``.
+    """
+    machine = task_machine("office", OFFICE_TASKS, task)
+    if rule not in RULES:
+        raise ValueError(f"unknown rule {rule!r}; choose from {', '.join(RULES)}")
+    if rule == "ours":
+        return machine
+    goals = {
+        t.source: t
+        for t in machine.transitions
+        if t.target in machine.terminal and t.target != "broke" and t.reward > 0
+    }
+    if not goals:
+        raise ValueError(f"office task {task!r} has no goal edge for the published rule")
+    transitions = [
+        dataclasses.replace(t, target=goals[t.source].target, reward=goals[t.source].reward)
+        if t.source in goals and t.target == "broke"
+        else t
+        for t in machine.transitions
+    ]
+    return RewardMachine(
+        states=machine.states,
+        propositions=machine.propositions,
+        initial=machine.initial,
+        transitions=transitions,
+        terminal=machine.terminal,
+        accepting=machine.accepting,
+        assume=machine.assume,
+        name=f"{machine.name} (the published code's decoration rule)",
+    )
 
 
 def move(cell: Cell, action: int) -> Cell:
