@@ -5,8 +5,9 @@ times: one stage of k parallel stations (k = 1..6), and s stages of two stations
 in series (s = 1..4), one product. Per cell: states of the generated reward machine and
 the time to generate and check it; simulator steps per second (random actions); steps
 per second of the adjusted approach's environment (the reward-machine wrapper with the
-thesis's CRM) and its experiences per action, and the same with ``--preset auto``'s
-sampling (at most 9 experiences per action); the size and solve time of the bound's
+thesis's CRM) and its experiences per action, the same with sampled CRM (at most 9
+experiences per action) and with ``--preset auto``'s (the real experience alone, with
+each next state's allowed actions recorded); the size and solve time of the bound's
 graph (refused beyond --bound-limit states). Run:
 ``python benchmarks/bench_cells.py [--out docs/figures/cell_scaling.png] [--only shipped]``.
 """
@@ -24,7 +25,7 @@ from gantry.cellfile import load_cell, shipped_cells
 from gantry.config import CellConfig, Distribution, Failure, Stage, Station
 from gantry.experiments import make_env
 from gantry.machine import cell_machine
-from gantry.presets import MAX_EXPERIENCES
+from gantry.presets import AUTO_EXPERIENCES, MAX_EXPERIENCES
 from rewardmachines import check
 from rl import RewardMachineEnv
 
@@ -89,6 +90,10 @@ def measure(config: CellConfig, bound_limit: int) -> dict[str, Any]:
     row["experiences/action"] = sum(experiences) / len(experiences)
     assert isinstance(env, RewardMachineEnv)
     env.sample_counterfactuals(MAX_EXPERIENCES)
+    env.reset(seed=1)
+    row["sampled env steps/s"] = rate(env_step, lambda: env.reset(), actions[: STEPS // 4])
+    env.sample_counterfactuals(AUTO_EXPERIENCES)
+    env.record_masks()
     env.reset(seed=1)
     row["auto env steps/s"] = rate(env_step, lambda: env.reset(), actions[: STEPS // 4])
     t = time.perf_counter()

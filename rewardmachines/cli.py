@@ -117,7 +117,7 @@ def _decide(
 
 #: A check's text line is cut beyond this many characters (a generated machine's witness
 #: runs to thousands); ``--json`` keeps every detail whole.
-DETAIL_LIMIT = 300
+DETAIL_LIMIT = 500
 
 
 def _short(detail: str) -> str:

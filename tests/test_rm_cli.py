@@ -178,7 +178,7 @@ def test_a_long_witness_is_cut_in_text_and_whole_in_json(
     capsys.readouterr()
     code, out, _ = run(rm_check, [str(path)], capsys)
     assert code == 0
-    assert max(map(len, out.splitlines())) < 400
+    assert max(map(len, out.splitlines())) < 600
     line = next(x for x in out.splitlines() if "language non-empty" in x)
     assert line.endswith("characters in all; --json gives them whole)")
     code, out, _ = run(rm_check, [str(path), "--json"], capsys)
