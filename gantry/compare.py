@@ -12,8 +12,10 @@ against episodes and against wall-clock time.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+import tomllib
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -79,12 +81,10 @@ def run_settings(run: Path) -> dict[str, Any]:
     if not isinstance(settings, dict):
         return {}
     cell = settings.get("cell")
-    name = cell.get("name") if isinstance(cell, dict) else None
-    if name is None and isinstance(cell, dict) and isinstance(cell.get("toml"), str):
-        for line in cell["toml"].splitlines():
-            if line.startswith("name"):
-                name = line.split("=", 1)[1].strip().strip('"')
-                break
+    name = None
+    if isinstance(cell, dict) and isinstance(cell.get("toml"), str):
+        with contextlib.suppress(tomllib.TOMLDecodeError):  # the kept cell file's name
+            name = tomllib.loads(cell["toml"]).get("name")
     return {**settings, "cell_name": name}
 
 
@@ -151,14 +151,16 @@ def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
                 label=f"{run} (triangular, {window})",
             )
         _readable_x(ax, every_x)
-        ax.set_title(f"Training throughput against {x_label}")
-        ax.set_xlabel(x_label)
-        ax.set_ylabel("throughput per hour")
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=120)
-        plt.close(fig)
-        written.append(out / name)
+        written.append(
+            _save(
+                fig,
+                ax,
+                f"Training throughput against {x_label}",
+                x_label,
+                "throughput per hour",
+                out / name,
+            )
+        )
     for key, label, name, title in (
         ("epsilon", "epsilon", "epsilon.png", "Exploration rate epsilon"),
         (
@@ -176,14 +178,7 @@ def plot(runs: dict[str, list[dict[str, Any]]], out: Path) -> list[Path]:
             marker = "o" if len(x) < SHORT_RUN else None
             ax.plot(x, [r[key] for r in rows], color=colour[run], marker=marker, label=run)
         _readable_x(ax, every_x)
-        ax.set_title(title)
-        ax.set_xlabel("episode")
-        ax.set_ylabel(label)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=120)
-        plt.close(fig)
-        written.append(out / name)
+        written.append(_save(fig, ax, title, "episode", label, out / name))
     written += plot_q_values(runs, out)
     return written
 
@@ -278,14 +273,8 @@ def plot_seeds(
                 alpha=0.25,
                 label=f"{key}: 95 % band",
             )
-        ax.set_title(f"Training throughput over seeds against {x_label}")
-        ax.set_xlabel(x_label)
-        ax.set_ylabel("throughput per hour (smoothed)")
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=120)
-        plt.close(fig)
-        written.append(out / name)
+        title = f"Training throughput over seeds against {x_label}"
+        written.append(_save(fig, ax, title, x_label, "throughput per hour (smoothed)", out / name))
     return written
 
 
@@ -293,6 +282,20 @@ def plot_seeds(
 TRIANGULAR_WINDOW = 250
 #: Runs with fewer episodes than this are drawn with a marker at each episode.
 SHORT_RUN = 50
+
+
+def _save(fig: Any, ax: Any, title: str, x_label: str, y_label: str, path: Path) -> Path:
+    """Title, axis labels and legend, then the figure written to ``path`` and closed."""
+    import matplotlib.pyplot as plt
+
+    ax.set_title(title)
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def _readable_x(ax: Any, x: Sequence[float]) -> None:

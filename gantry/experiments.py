@@ -473,7 +473,7 @@ class LearnedPolicy:
             self.forward = self.table.values_of
         else:
             config = DQNConfig(**settings["dqn"])
-            self.masked = config.mask != "none" if self.approach == "basic" else config.act_mask
+            self.masked = config.acts_masked
             inputs = int(env.observation_space.shape[0])
             actions = int(env.action_space.n)  # type: ignore[attr-defined]
             net = load_model(out / "application_model.pt", inputs, actions, config)

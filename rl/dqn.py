@@ -137,6 +137,12 @@ class DQNConfig:
     #: approach's ``mask`` decides its own.
     act_mask: bool = False
 
+    @property
+    def acts_masked(self) -> bool:
+        """Whether the agent acts only among ``info["action_mask"]``: the basic
+        approach by ``mask``, the reward-machine approaches by ``act_mask``."""
+        return self.mask != "none" if self.approach == "basic" else self.act_mask
+
     @staticmethod
     def preset(approach: Approach, variant: str = "thesis") -> DQNConfig:
         """``adjusted`` (variant ``fast``: learns within minutes, see docs/results.md);
@@ -186,10 +192,15 @@ def override_value(field: str, value: object) -> object:
         value = float(value)  # type: ignore[arg-type]
     if type(value) is not type(default):
         raise ValueError(f"{field} must be like {default!r}, not {value!r}")
+    _check_choice(field, value)
+    return value
+
+
+def _check_choice(field: str, value: object) -> None:
+    """ValueError unless ``value`` is one of a Literal field's choices (others pass)."""
     choices = CHOICES.get(field)
     if choices and value not in choices:
         raise ValueError(f"{field} must be one of {', '.join(map(repr, choices))}, not {value!r}")
-    return value
 
 
 def _choices() -> dict[str, tuple[object, ...]]:
@@ -401,9 +412,7 @@ class Trainer:
 
     # ------------------------------------------------------------------ acting
     def _mask(self, info: dict[str, Any]) -> np.ndarray[Any, Any]:
-        c = self.config
-        wanted = c.mask != "none" if c.approach == "basic" else c.act_mask
-        if wanted and "action_mask" in info:
+        if self.config.acts_masked and "action_mask" in info:
             return np.asarray(info["action_mask"], dtype=bool)
         return np.ones(self.n_actions, dtype=bool)
 
@@ -881,11 +890,8 @@ def check_config(c: DQNConfig) -> None:
 
 def _check_schedule(c: DQNConfig) -> None:
     """The fields' ranges and choices (ValueError names the field)."""
-    for name, choices in CHOICES.items():
-        if getattr(c, name) not in choices:
-            raise ValueError(
-                f"{name} must be one of {', '.join(map(repr, choices))}, not {getattr(c, name)!r}"
-            )
+    for name in CHOICES:
+        _check_choice(name, getattr(c, name))
     for name in ("crm_samples", "livelock_actions", "actions", "demonstration_decay_actions"):
         value = getattr(c, name)
         if not isinstance(value, int) or isinstance(value, bool) or value < 0:
