@@ -132,6 +132,43 @@ def judge(
     return OK, -1, 0
 
 
+def dead_end(
+    action: int,
+    location: int,
+    head: int,
+    stations: tuple[int, ...] | list[int],
+    grippers: tuple[int, ...] | list[int],
+    layout: Layout | None = None,
+    parts: tuple[int, ...] | list[int] | None = None,
+) -> bool:
+    """Whether ``action`` is a load (no error) after which the cell is stuck for good:
+    every gripper holds a part, none of them processed, and every station of each part's
+    next stage holds a part too (a failed station will be empty after its repair).
+
+    Only an unload frees a station and only a load fills the last gripper, so such a
+    state is never left again; the routes follow the stages' order, so that refusing
+    these loads alone leaves the cell a way forward from every state (the last stage's
+    parts always go to the output). The arguments are :func:`judge`'s."""
+    lay = layout or _THESIS
+    moves, n = lay.n_moves, len(grippers)
+    if not moves <= action < moves + n:
+        return False
+    error, gripper, new = judge(action, location, head, stations, grippers, "never", lay, parts)
+    if error != OK:
+        return False
+    after = list(grippers)
+    after[gripper] = new
+    if EMPTY in after:
+        return False
+    free = list(stations)
+    if location != lay.input:
+        free[lay.station_at[location]] = S_EMPTY  # the picked part's station
+    open_stages = {
+        lay.station_stage[i] for i, status in enumerate(free) if status in (S_EMPTY, S_FAILED)
+    }
+    return not any(lay.finished[c] or lay.next_stage[c] in open_stages for c in after)
+
+
 class Outcome(NamedTuple):
     """What one action did."""
 
@@ -498,6 +535,13 @@ class GantryCell:
             self.parts,
         )
 
-    def action_mask(self) -> list[bool]:
-        """Which actions are not errors now."""
-        return [self.verdict(a)[0] == OK for a in range(self.config.n_actions)]
+    def action_mask(self, deadlock_guard: bool = False) -> list[bool]:
+        """Which actions are not errors now (``deadlock_guard``: nor :func:`dead_end` loads)."""
+        mask = [self.verdict(a)[0] == OK for a in range(self.config.n_actions)]
+        if deadlock_guard:
+            args = (self.location, self.head, self.stations, self.grippers, self.layout)
+            moves = self.layout.n_moves
+            for a in range(moves, moves + len(self.grippers)):
+                if mask[a] and dead_end(a, *args, self.parts):
+                    mask[a] = False
+        return mask

@@ -53,7 +53,9 @@ class GantryEnv(gym.Env[Observation, int]):
     with ``include_grippers=False``, as in the reward-machine approaches), one-hot
     status of each station (4 each; and one-hot product on it where several products
     visit it). Actions: move to each position, load per gripper, unload per gripper,
-    wait. Rewards: thesis Table 9.3 (``config.rewards``).
+    wait. Rewards: thesis Table 9.3 (``config.rewards``). ``info["action_mask"]``: the
+    actions that are no error; with ``deadlock_guard``, also no load after which the
+    cell is stuck for good (:func:`gantry.cell.dead_end`).
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012 (Gymnasium's convention)
@@ -63,9 +65,11 @@ class GantryEnv(gym.Env[Observation, int]):
         config: CellConfig | None = None,
         include_grippers: bool = True,
         render_mode: str | None = None,
+        deadlock_guard: bool = False,
     ) -> None:
         self.config = config or CellConfig()
         self.include_grippers = include_grippers
+        self.deadlock_guard = deadlock_guard
         self.render_mode = render_mode
         self.cell = GantryCell(self.config, seed=0)
         size = len(observation_labels(self.config, include_grippers))
@@ -138,7 +142,7 @@ class GantryEnv(gym.Env[Observation, int]):
             state = self.cell.state()
             entry = self._entries[key] = _Entry(
                 self.encode(state),
-                np.array(self.cell.action_mask(), dtype=np.int8),
+                np.array(self.cell.action_mask(self.deadlock_guard), dtype=np.int8),
                 state.location,
                 state.part_available,
                 state.grippers,
@@ -163,7 +167,8 @@ class GantryEnv(gym.Env[Observation, int]):
         )
 
     def action_masks(self) -> NDArray[np.int8]:
-        """1 for each action that is not an error now (sb3-contrib's convention)."""
+        """1 for each action that is not an error now (sb3-contrib's convention; with
+        ``deadlock_guard``, nor a load that leaves the cell stuck: :func:`gantry.cell.dead_end`)."""
         return self._entry().mask.copy()
 
     def _observation(self) -> Observation:

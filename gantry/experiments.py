@@ -69,17 +69,19 @@ def make_env(
     crm: str | None = "thesis",
     config: CellConfig | None = None,
     machine_input: str = "one-hot",
+    deadlock_guard: bool = False,
 ) -> gym.Env[Any, int]:
     """The environment an approach learns on: the cell with its generated machine
     (grippers carried by the machine) or, for ``basic``, the plain cell (grippers seen).
     ``crm=None``: no counterfactual experiences (for acting only). ``machine_input``:
     the machine state as a one-hot (the thesis) or as the grippers' one-hot contents
-    ("features", :func:`gantry.machine.state_features`)."""
+    ("features", :func:`gantry.machine.state_features`). ``deadlock_guard``: the action
+    masks also refuse loads that leave the cell stuck (:func:`gantry.cell.dead_end`)."""
     config = config or CellConfig()
     if approach == "basic":
-        return GantryEnv(config, include_grippers=True)
-    cell = GantryEnv(config, include_grippers=False)
-    labelling = GantryLabelling(config)
+        return GantryEnv(config, include_grippers=True, deadlock_guard=deadlock_guard)
+    cell = GantryEnv(config, include_grippers=False, deadlock_guard=deadlock_guard)
+    labelling = GantryLabelling(config, deadlock_guard=deadlock_guard)
     return RewardMachineEnv(
         cell,
         machine_for(config),
@@ -202,6 +204,8 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         "crm": args.crm,
         "learner": args.learner,
         "minutes": args.minutes,
+        # gantry's own part of the auto rule (gantry.presets): masks without dead ends
+        "deadlock_guard": args.preset == "auto",
         "dqn": dataclasses.asdict(config),
     }
     if cell is not None:
@@ -295,13 +299,16 @@ def run_training(
     from rl.qlearning import TabularTrainer
 
     cell = run_cell(settings, str(out / "settings.json"))
-    env = make_env(settings["approach"], settings["crm"], cell, config.machine_input)
-    # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval does.
+    guard = bool(settings.get("deadlock_guard", False))
+    env = make_env(settings["approach"], settings["crm"], cell, config.machine_input, guard)
+    # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval
+    # does, but without its livelock guard: the kept model must be good on its own.
     review_env = make_env(
         "basic" if settings["approach"] == "basic" else "adjusted",
         None,
         cell,
         config.machine_input,
+        guard,
     )
     kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
     reference = (
@@ -451,17 +458,27 @@ def tensorboard_missing() -> str | None:
 class LearnedPolicy:
     """A run's application model acting greedily (``basic``: among allowed actions,
     unless trained without a mask). A reward-machine policy acts on the continuing
-    (adjusted) wrapper whichever mode trained it: in use the cell goes on after an error."""
+    (adjusted) wrapper whichever mode trained it: in use the cell goes on after an error.
+
+    The livelock guard (runs whose training had one, ``livelock_actions`` > 0, unless
+    ``guard=False``): after that many actions without a delivery or a change of the
+    grippers' contents, the greedy rule acts until one happens. ``guarded`` and
+    ``acted`` count the actions it took and all actions, for the report."""
 
     name = "agent"
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, guard: bool = True) -> None:
         settings = json.loads((out / "settings.json").read_text())
         self.approach = settings["approach"]
         self.learner = settings.get("learner", "dqn")
         self.cell = run_cell(settings, str(out / "settings.json"))
         self.eval_approach = "basic" if self.approach == "basic" else "adjusted"
         self.machine_input = settings.get("dqn", {}).get("machine_input", "one-hot")
+        self.deadlock_guard = bool(settings.get("deadlock_guard", False))
+        self.guard_after = int(settings.get("dqn", {}).get("livelock_actions", 0)) if guard else 0
+        self.guarded = self.acted = 0
+        self._progress: tuple[int, tuple[int, ...]] | None = None
+        self._still = 0
         env = self.make_env(self.cell)
         assert isinstance(env.observation_space, gym.spaces.Box)
         self.masked = False
@@ -480,18 +497,31 @@ class LearnedPolicy:
             self.forward = lambda obs: net.forward(np.asarray(obs, np.float32)[None])[0]
 
     def make_env(self, config: CellConfig) -> gym.Env[Any, int]:
-        return make_env(self.eval_approach, None, config, self.machine_input)
+        return make_env(self.eval_approach, None, config, self.machine_input, self.deadlock_guard)
 
     def start(self) -> None:
-        pass
+        self._progress, self._still = None, 0
 
     def act(self, env: gym.Env[Any, int], obs: Any, info: dict[str, Any]) -> int:
+        self.acted += 1
+        if self.guard_after:
+            cell = env.unwrapped.cell  # type: ignore[attr-defined]
+            progress = (cell.delivered, tuple(cell.grippers))
+            if progress != self._progress:
+                self._progress, self._still = progress, 0
+            else:
+                self._still += 1
+            if self._still >= self.guard_after:
+                self.guarded += 1
+                return greedy_guide(env, info)
         q = self.forward(obs)
         if self.masked:
             q = np.where(np.asarray(info["action_mask"], bool), q, -np.inf)
         return int(np.argmax(q))
 
 
+#: The run's model without its livelock guard, evaluated beside the guarded agent.
+UNGUARDED = "agent, unguarded"
 #: The baselines every evaluation plays on the same episodes as the agent, where the cell
 #: has them (``thesis`` needs the thesis's layout, ``optimal-cycle`` a computable bound).
 BASELINES = ("greedy", "optimal-cycle", "thesis")
@@ -521,6 +551,8 @@ def evaluate(
     agent = agent or LearnedPolicy(out)
     cell = agent.cell
     policies: dict[str, EvalPolicy] = {"agent": agent}
+    if agent.guard_after:  # the model on its own, beside the guarded one
+        policies[UNGUARDED] = LearnedPolicy(out, guard=False)
     policies.update({name: Baseline(name, cell) for name in baselines_for(cell)})
     # simulated hours: the validation episodes, the two long runs, the cycle, the scenarios
     total = len(policies) * (episodes / 3 + 2 * long_hours) + 3 + 3
@@ -531,10 +563,11 @@ def evaluate(
         "approach": agent.approach,
         "learner": agent.learner,
         "cell": cell.name,
-        "baselines": [name for name in policies if name != "agent"],
+        "baselines": [name for name in policies if name not in ("agent", UNGUARDED)],
     }
     seeds = episode_seeds("validation", episodes)
     config = cell
+    agent.acted = agent.guarded = 0
     validation: dict[str, list[EpisodeResult]] = {}
     for name, policy in policies.items():
         env = policy.make_env(config)
@@ -544,12 +577,21 @@ def evaluate(
             progress.update(1 / 3)
     results["episodes"] = {name: summary(r) for name, r in validation.items()}
     against = tuple(n for n in ("greedy", "optimal-cycle") if n in policies)
-    results["paired"] = compare(validation, against=against)["agent"]
+    paired_all = compare(validation, against=against)
+    results["paired"] = paired_all["agent"]
+    if UNGUARDED in policies:
+        results["livelock_guard"] = {
+            "after_actions": agent.guard_after,
+            "validation_actions": agent.acted,
+            "validation_guarded": agent.guarded,
+            "unguarded_paired": paired_all[UNGUARDED],
+        }
     results["long_run"] = {}
     for label, failures, index in (("failures", True, 0), ("no failures", False, 1)):
         long = dataclasses.replace(cell, episode_length=long_hours * 3600.0, failures=failures)
         seed = episode_seed("long-run", index)
         row: dict[str, Any] = {"hours": long_hours, "seed": seed}
+        agent.acted = agent.guarded = 0
         for name, policy in policies.items():
             env = policy.make_env(long)
             r = play(policy, long, seed, env)
@@ -559,6 +601,11 @@ def evaluate(
                 meets, inf = env.meets_muller_condition()
                 row["meets_muller"] = meets
                 row["inf_set_of_tail"] = sorted(inf)
+        if "livelock_guard" in results:
+            results["livelock_guard"][f"long_run_{label}"] = {
+                "actions": agent.acted,
+                "guarded": agent.guarded,
+            }
         results["long_run"][label] = row
     # The policy's cycle without failures, parts always waiting.
     steady = dataclasses.replace(
@@ -686,6 +733,10 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+def _share(part: int, whole: int) -> str:
+    return f"{part:,} ({100 * part / max(whole, 1):.1f} %)"
+
+
 def _learner(out: Path) -> str:
     try:
         return str(json.loads((out / "settings.json").read_text()).get("learner", "dqn"))
@@ -701,7 +752,7 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
     lines.append(f"  {n} twenty-minute validation episodes, the same for every policy:")
     for name, e in results["episodes"].items():
         lines.append(
-            f"    {name:14s} {e['throughput_mean']:7.2f} parts/h (sd {e['throughput_sd']:.2f}), "
+            f"    {name:16s} {e['throughput_mean']:7.2f} parts/h (sd {e['throughput_sd']:.2f}), "
             f"{e['errors_mean']:.2f} errors per episode"
         )
     for against, p in results["paired"].items():
@@ -710,13 +761,31 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
             f"(standard error {p['standard_error']:.2f}; wins/ties/losses "
             f"{p['wins']}/{p['ties']}/{p['losses']})"
         )
+    guard = results.get("livelock_guard")
+    if guard is not None:
+        lines.append(
+            f"  livelock guard (the greedy rule acts after {guard['after_actions']} actions "
+            "without a delivery or a change of the grippers): "
+            f"{_share(guard['validation_guarded'], guard['validation_actions'])} of the "
+            "validation actions"
+        )
+        for against, p in guard["unguarded_paired"].items():
+            lines.append(
+                f"  without it: agent - {against} {p['mean_difference']:+.2f} parts/h "
+                f"(standard error {p['standard_error']:.2f}; wins/ties/losses "
+                f"{p['wins']}/{p['ties']}/{p['losses']})"
+            )
     for label, row in results["long_run"].items():
-        shown = ("agent", *results.get("baselines", BASELINES))
+        shown = ("agent", *((UNGUARDED,) if UNGUARDED in row else ()))
+        shown += tuple(results.get("baselines", BASELINES))
         parts = ", ".join(f"{name} {row[name]['throughput']:.2f}" for name in shown)
         lines.append(
             f"  {row['hours']:g} h run, {label}: {parts} parts/h "
             f"(agent errors {row['agent']['errors']})"
         )
+        if guard is not None and f"long_run_{label}" in guard:
+            g = guard[f"long_run_{label}"]
+            lines.append(f"    livelock guard: {_share(g['guarded'], g['actions'])} of the actions")
         if "meets_muller" in row:
             tail = ", ".join(row["inf_set_of_tail"])
             lines.append(f"    trace meets 𝓕: {row['meets_muller']} (inf-set of the tail: {tail})")

@@ -11,7 +11,7 @@ grippers. Out of a terminal state (Error), the label describes the real grippers
 
 from __future__ import annotations
 
-from gantry.cell import EMPTY, OK, STATION_NAMES, CellState, judge
+from gantry.cell import EMPTY, OK, STATION_NAMES, CellState, dead_end, judge
 from gantry.config import CellConfig
 from gantry.machine import CellNaming
 
@@ -21,10 +21,13 @@ _STATION = {name: i for i, name in enumerate(STATION_NAMES)}
 class GantryLabelling:
     """L(u, s, a, s') for the machine :func:`gantry.machine.cell_machine` generates for
     ``config`` (the thesis's two-gripper machine, 9.2, for the default cell; the running
-    example's, Table 11.1, for one gripper)."""
+    example's, Table 11.1, for one gripper). ``deadlock_guard``: :meth:`action_mask`
+    also refuses the loads after which the cell is stuck (:func:`gantry.cell.dead_end`),
+    as the env's mask does with the same flag."""
 
-    def __init__(self, config: CellConfig | None = None) -> None:
+    def __init__(self, config: CellConfig | None = None, deadlock_guard: bool = False) -> None:
         self.config = config or CellConfig()
+        self.deadlock_guard = deadlock_guard
         self.layout = self.config.layout
         self.naming = CellNaming(self.config)
         #: machine state -> the gripper contents it stands for
@@ -83,10 +86,16 @@ class GantryLabelling:
         mask = self._masks.get(key)
         if mask is None:
             rule, lay = self.config.wait_rule, self.layout
-            mask = self._masks[key] = [
+            mask = [
                 judge(a, location, head, stations, grippers, rule, lay, parts)[0] == OK
                 for a in range(self.config.n_actions)
             ]
+            if self.deadlock_guard:
+                mask = [
+                    ok and not dead_end(a, location, head, stations, grippers, lay, parts)
+                    for a, ok in enumerate(mask)
+                ]
+            self._masks[key] = mask
         return mask
 
     def _indices(self, s: CellState) -> tuple[int, int, tuple[int, ...], tuple[int, ...] | None]:

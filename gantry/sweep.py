@@ -630,6 +630,13 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
             if len(diffs) == len(done):
                 row[f"agent - {against}"] = confidence(diffs)
                 row[f"{against} seeds ahead"] = sum(x > 0 for x in diffs)
+        unguarded = [
+            d["livelock_guard"]["unguarded_paired"]["greedy"]["mean_difference"]
+            for d in done
+            if "greedy" in d.get("livelock_guard", {}).get("unguarded_paired", {})
+        ]
+        if len(unguarded) == len(done):
+            row["unguarded - greedy"] = confidence(unguarded)
         long = [d["long_run"]["failures"]["agent"]["throughput"] for d in done]
         row["long run"] = confidence(long)
         rows.append(row)
@@ -641,8 +648,11 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
         "agent − baseline is each seed's paired difference on the same episodes."
     )
     lines.append("")
+    guarded = any("unguarded - greedy" in row for row in rows)
     header = ["group", "seeds", "agent /h", "agent − greedy", "ahead of greedy",
               "agent − optimal cycle", f"{evaluation['hours']:g} h run /h"]  # fmt: skip
+    if guarded:  # runs whose agent acts with the livelock guard (gantry-eval)
+        header.insert(5, "without the livelock guard − greedy")
     lines.append("| " + " | ".join(header) + " |")
     lines.append("|" + "---|" * len(header))
 
@@ -657,21 +667,18 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
     for row in rows:
         n = row["seeds"]
         ahead = row.get("greedy seeds ahead")
-        lines.append(
-            "| "
-            + " | ".join(
-                [
-                    row["group"],
-                    str(n),
-                    cell(row["agent"]).replace("+", ""),
-                    cell(row.get("agent - greedy")),
-                    "—" if ahead is None else f"{ahead} of {n}",
-                    cell(row.get("agent - optimal-cycle")),
-                    cell(row["long run"]).replace("+", ""),
-                ]
-            )
-            + " |"
-        )
+        values = [
+            row["group"],
+            str(n),
+            cell(row["agent"]).replace("+", ""),
+            cell(row.get("agent - greedy")),
+            "—" if ahead is None else f"{ahead} of {n}",
+            cell(row.get("agent - optimal-cycle")),
+            cell(row["long run"]).replace("+", ""),
+        ]
+        if guarded:
+            values.insert(5, cell(row.get("unguarded - greedy")))
+        lines.append("| " + " | ".join(values) + " |")
     if missing:
         lines += ["", f"Not evaluated (failed or not run yet): {', '.join(missing)}."]
     return "\n".join(lines) + "\n", rows

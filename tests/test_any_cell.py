@@ -283,6 +283,7 @@ def test_an_auto_run_keeps_its_budget_across_a_resume(tmp_path: Path) -> None:
     assert settings["preset"] == "auto" and settings["dqn"]["actions"] == 600
     assert settings["dqn"]["crm_samples"] == 1 and settings["minutes"] is None
     assert settings["dqn"]["machine_input"] == "features" and settings["dqn"]["act_mask"]
+    assert settings["deadlock_guard"] is True
     done = len(records(out))
     assert train_main(["--resume", "--out", str(out)]) == 0  # spent: nothing more
     assert len(records(out)) == done
@@ -551,3 +552,49 @@ def test_a_choice_field_refuses_a_value_outside_its_choices(tmp_path: Path) -> N
         override_value("mask", "bogus")
     with pytest.raises(ValueError, match="machine_input must be one of"):
         Trainer(make_env("adjusted"), small(machine_input="bits"), tmp_path)  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------- the guards in use
+
+
+def test_the_livelock_guard_in_use_hands_a_stuck_model_to_greedy(tmp_path: Path) -> None:
+    from gantry.evaluation import play
+    from gantry.experiments import UNGUARDED, LearnedPolicy, evaluate, report_text
+
+    out = tmp_path / "auto"
+    argv = ["--cell", "flow-line", "--preset", "auto", "--actions", "300", "--out", str(out)]
+    assert train_main(argv) == 0
+    cell = load_cell("flow-line")
+    moves = len(cell.positions)
+
+    def riding(policy: LearnedPolicy) -> LearnedPolicy:
+        # a model that prefers riding to anything else: it never delivers on its own
+        policy.forward = lambda obs: np.array([10.0] * moves + [0.0] * (cell.n_actions - moves))
+        return policy
+
+    unguarded, guarded = riding(LearnedPolicy(out, guard=False)), riding(LearnedPolicy(out))
+    assert unguarded.guard_after == 0 and guarded.guard_after > 0
+    assert play(unguarded, cell, 3, unguarded.make_env(cell)).delivered == 0
+    result = play(guarded, cell, 3, guarded.make_env(cell))
+    assert result.delivered > 0 and 0 < guarded.guarded < guarded.acted
+
+    results = evaluate(out, episodes=2, long_hours=0.1)
+    guard = results["livelock_guard"]
+    assert UNGUARDED in results["episodes"] and "greedy" in guard["unguarded_paired"]
+    assert guard["after_actions"] == guarded.guard_after
+    assert UNGUARDED in results["long_run"]["failures"] and UNGUARDED not in results["baselines"]
+    text = report_text(out, results)
+    assert (
+        "livelock guard (the greedy rule acts after" in text
+        and "without it: agent - greedy" in text
+    )
+
+
+def test_a_thesis_preset_run_has_neither_guard(tmp_path: Path) -> None:
+    from gantry.experiments import LearnedPolicy
+
+    out = tmp_path / "fast"
+    assert train_main(["--preset", "fast", "--episodes", "2", "--out", str(out)]) == 0
+    assert json.loads((out / "settings.json").read_text())["deadlock_guard"] is False
+    policy = LearnedPolicy(out)
+    assert policy.guard_after == 0 and not policy.deadlock_guard

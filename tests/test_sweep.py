@@ -296,3 +296,21 @@ def test_an_auto_point_may_leave_its_budget_to_the_preset(tmp_path: Path) -> Non
     both = TINY.replace("episodes = 2\n[grid]", "episodes = 2\nactions = 5\n[grid]")
     with pytest.raises(SweepError, match="exactly one budget"):
         load_sweep(write(tmp_path, both, "both.toml"))
+
+
+def test_an_auto_sweep_reports_its_agent_without_the_livelock_guard(tmp_path: Path) -> None:
+    text = TINY.replace('preset = "fast"\nepisodes = 2', 'preset = "auto"\nactions = 300')
+    path = write(tmp_path, text.replace("seed = [0, 1]", 'seed = [0]\ncell = ["flow-line"]'))
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out)]) == 0
+    text_report, rows = report(out)
+    assert "without the livelock guard − greedy" in text_report
+    assert "unguarded - greedy" in rows[0]
+    assert "without the livelock guard" not in report_of_fast(tmp_path)
+
+
+def report_of_fast(tmp_path: Path) -> str:
+    out = tmp_path / "fast"
+    assert main([str(write(tmp_path, TINY.replace("seed = [0, 1]", "seed = [0]"), "f.toml")),
+                 "--out", str(out)]) == 0  # fmt: skip
+    return report(out)[0]
