@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -324,3 +324,148 @@ def _howard(
     reward = sum(out[u][k][2] for u, k in cycle)
     time = sum(out[u][k][1] for u, k in cycle)
     return Fraction(reward, time), cycle
+
+
+# ====================================================================== capacity bound
+
+
+@dataclass(frozen=True)
+class CapacityBound:
+    """An upper bound on the long-run throughput of any policy (parts per hour): the
+    least of what the gantry, each stage and the arrivals allow (:func:`capacity_bound`)."""
+
+    parts_per_hour: float
+    #: deliveries per hour the gantry's own time allows
+    gantry: float
+    #: per stage: deliveries per hour its stations allow
+    stages: dict[str, float]
+    #: deliveries per hour the arrivals allow (the mean arrival rate)
+    arrivals: float
+    #: which of them is least: "gantry", "arrivals" or "stage NAME"
+    binding: str
+    #: whether the stations' failures were counted
+    failures: bool
+
+
+def capacity_bound(config: CellConfig | None = None, failures: bool | None = None) -> CapacityBound:
+    """The capacity bound of a cell, in microseconds for any cell file: no state space.
+
+    - The gantry is one resource. Each part of a product with ``r`` stages needs ``r + 1``
+      loads and ``r + 1`` unloads (the least times of any gripper). Beside them it rides
+      or waits, at least the more of two counts. Rides: a part crosses each segment of
+      the line as its way from IN over its stages' stations to OUT does (the fewest
+      crossings any choice of stations gives), the gantry carries at most one part per
+      gripper across, and it crosses back as often. Visits: a visit to IN loads and one
+      to OUT unloads at most one part per gripper, and each visit begins with a ride
+      into its position (the shortest one there); picking a part from a station takes a
+      visit of its own, or the gantry waits there through the processing (at least its
+      least time), whichever is shorter. Products are weighted by their shares.
+    - A station takes a part only after its last part was picked up: each part holds it
+      for an unload, its processing and a load (mean times); with ``failures``, a
+      failure every mean time to failure of working time costs a mean repair (the part
+      lost at the repair is not even counted). A stage serves its share of the parts.
+    - No more parts can leave than arrive: the mean arrival rate.
+
+    ``failures``: default the cell's own setting. The gantry and stage bounds hold for
+    every episode of a cell with constant processing times and no failures (less one
+    ride into IN: the gantry starts there); with random times or failures, for the
+    long-run mean."""
+    config = config or CellConfig()
+    failures = config.failures if failures is None else failures
+    lay = config.layout
+    load, unload = min(config.load_times), min(config.unload_times)
+    gantry = 3600.0 / gantry_seconds(config, [p.share for p in lay.products])
+
+    stage_bounds: dict[str, float] = {}
+    for k, name in enumerate(lay.stage_names):
+        share = sum(p.share for p in lay.products if name in p.route)
+        if share == 0:
+            continue
+        rate = 0.0
+        for i, station in enumerate(lay.stations):
+            if lay.station_stage[i] != k:
+                continue
+            busy = station.processing.mean
+            cycle = unload + busy + load
+            if failures and station.failure is not None:
+                cycle += busy * station.failure.repair.mean / station.failure.time_to_failure.mean
+            rate += 3600.0 / cycle
+        stage_bounds[name] = rate / share
+    arrival_mean = lay.arrival.mean
+    arrivals = 3600.0 / arrival_mean if arrival_mean > 0 else math.inf
+    candidates = {"gantry": gantry, "arrivals": arrivals}
+    candidates.update({f"stage {name}": rate for name, rate in stage_bounds.items()})
+    binding = min(candidates, key=lambda key: candidates[key])
+    return CapacityBound(
+        parts_per_hour=candidates[binding],
+        gantry=gantry,
+        stages=stage_bounds,
+        arrivals=arrivals,
+        binding=binding,
+        failures=failures,
+    )
+
+
+def capacity_text(bound: CapacityBound) -> str:
+    """One line: the bound and what it is the least of."""
+    parts = [f"gantry {bound.gantry:.2f}"]
+    parts += [f"stage {name} {rate:.2f}" for name, rate in bound.stages.items()]
+    parts.append(f"arrivals {bound.arrivals:.2f}")
+    failures = "with failures" if bound.failures else "without failures"
+    return (
+        f"capacity bound {failures}: {bound.parts_per_hour:.2f} parts/h "
+        f"(the least of {', '.join(parts)})"
+    )
+
+
+def gantry_seconds(config: CellConfig, parts: Sequence[float]) -> float:
+    """The least time the gantry needs to deliver ``parts[k]`` parts of each product
+    ``k`` (:func:`capacity_bound`'s gantry count). An episode of ``T`` seconds from the
+    empty cell that delivers them has ``T`` + the ride from the first position to the
+    last at least this (that ride: the gantry starts at IN and may end anywhere)."""
+    lay = config.layout
+    load, unload = min(config.load_times), min(config.unload_times)
+    n, grippers = len(lay.positions), config.grippers
+
+    def ride_in(p: int) -> float:
+        return min(lay.ride[q][p] for q in range(n) if q != p)
+
+    handling = visits = 0.0
+    crossings = [0.0] * (n - 1)  # per segment: the crossings of the parts
+    for count, product in zip(parts, lay.products, strict=True):
+        stages = [lay.stage_names.index(s) for s in product.route]
+        handling += count * (len(stages) + 1) * (load + unload)
+        seconds = (ride_in(lay.input) + ride_in(lay.output)) / grippers
+        places = []
+        for k in stages:
+            stations = [i for i in range(len(lay.stations)) if lay.station_stage[i] == k]
+            seconds += min(
+                min(ride_in(lay.station_position[i]), lay.stations[i].processing.low)
+                for i in stations
+            )
+            places.append({lay.station_position[i] for i in stations})
+        visits += count * seconds
+        for e in range(n - 1):
+            crossings[e] += count * _switches(e, lay.input, places, lay.output)
+    total = sum(parts)
+    low, high = sorted((lay.input, lay.output))
+    rides = 0.0
+    for e, t in enumerate(config.segment_times):
+        # a gantry crossing carries at most one part per gripper, and the gantry crosses
+        # each way as often (± 1): twice the more frequent direction's parts
+        rides += t * (crossings[e] + total * (low <= e < high)) / grippers
+    return handling + max(rides, visits)
+
+
+def _switches(segment: int, start: int, places: list[set[int]], end: int) -> int:
+    """The fewest crossings of the segment after position ``segment`` on a way from
+    ``start`` through one position of each of ``places`` to ``end``."""
+
+    def side(p: int) -> int:
+        return int(p > segment)
+
+    cost = {side(start): 0}
+    for options in [*places, {end}]:
+        sides = {side(p) for p in options}
+        cost = {b: min(c + (a != b) for a, c in cost.items()) for b in sides}
+    return min(cost.values())

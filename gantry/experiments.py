@@ -576,6 +576,11 @@ def evaluate(
             validation[name].append(play(policy, config, seed, env))
             progress.update(1 / 3)
     results["episodes"] = {name: summary(r) for name, r in validation.items()}
+    results["bound"] = bounds_of(cell, "optimal-cycle" in policies)
+    results["bound"]["shares"] = {
+        name: e["throughput_mean"] / results["bound"]["best"]
+        for name, e in results["episodes"].items()
+    }
     against = tuple(n for n in ("greedy", "optimal-cycle") if n in policies)
     paired_all = compare(validation, against=against)
     results["paired"] = paired_all["agent"]
@@ -630,6 +635,25 @@ def evaluate(
         progress.update(1)
     progress.close()
     return results
+
+
+def bounds_of(cell: CellConfig, exact: bool) -> dict[str, Any]:
+    """The cell's bounds for evaluation.json: the capacity bound with and without its
+    failures, the exact bound without failures where ``exact`` (it is cached by the
+    optimal-cycle baseline), and the best (least) for the cell as it runs."""
+    from gantry.bound import capacity_bound, relaxed_bound
+
+    found: dict[str, Any] = {}
+    for key, failures in (("capacity", cell.failures), ("capacity_without_failures", False)):
+        b = capacity_bound(cell, failures)
+        found[key] = {"parts_per_hour": b.parts_per_hour, "binding": b.binding}
+    best = found["capacity"]["parts_per_hour"]
+    if exact:
+        # failures only take work away (a station down, its part lost): it bounds them too
+        found["exact_without_failures"] = relaxed_bound(cell).parts_per_hour
+        best = min(best, found["exact_without_failures"])
+    found["best"] = best
+    return found
 
 
 def _cycle_lengths(env: gym.Env[Any, int], actions: list[int], trace: list[str]) -> dict[str, Any]:
@@ -761,6 +785,14 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
             f"(standard error {p['standard_error']:.2f}; wins/ties/losses "
             f"{p['wins']}/{p['ties']}/{p['losses']})"
         )
+    if "bound" in results:
+        b = results["bound"]
+        exact = b.get("exact_without_failures")
+        what = f"capacity bound {b['capacity']['parts_per_hour']:.2f} ({b['capacity']['binding']})"
+        if exact is not None:
+            what += f", exact bound without failures {exact:.2f}"
+        shares = ", ".join(f"{name} {100 * v:.1f} %" for name, v in b["shares"].items())
+        lines.append(f"  best bound {b['best']:.2f} parts/h ({what}); share of it: {shares}")
     guard = results.get("livelock_guard")
     if guard is not None:
         lines.append(

@@ -67,7 +67,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"have (default {MAX_BOUND_STATES:,})",
     )
     parser.add_argument(
-        "--bound", action="store_true", help="print the exact throughput bound without failures"
+        "--bound",
+        action="store_true",
+        help="print the cell's capacity bound (any cell, at once) and the exact throughput "
+        "bound without failures (where its graph is within --bound-limit)",
     )
     args = parser.parse_args(argv)
     if args.episodes < 1:
@@ -91,6 +94,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             config = dataclasses.replace(config, episode_length=args.hours * 3600.0)
     except ConfigError as error:
         parser.error(f"--cell: {error}" if args.cell is not None else str(error))
+    if args.bound:
+        from gantry.bound import capacity_bound, capacity_text
+
+        print(capacity_text(capacity_bound(config)))
+    exact = None
     if args.bound or "optimal-cycle" in policies:
         from gantry.bound import BoundUnavailable, relaxed_bound
 
@@ -101,17 +109,20 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         try:
             # the policy then plays this bound's cycle: relaxed_bound keeps it per cell
-            bound = relaxed_bound(config, args.bound_limit, report)
+            exact = relaxed_bound(config, args.bound_limit, report)
         except BoundUnavailable as error:
-            print(
-                f"error: no throughput bound for the cell {config.name!r}: {error}", file=sys.stderr
-            )
-            return 2
-    if args.bound:
+            if "optimal-cycle" in policies:
+                print(
+                    f"error: no throughput bound for the cell {config.name!r}: {error}",
+                    file=sys.stderr,
+                )
+                return 2
+            print(f"exact throughput bound without failures: not computed ({error})")
+    if args.bound and exact is not None:
         print(
-            f"throughput bound without failures: {bound.parts_per_hour:.2f} parts/h "
-            f"({bound.cycle_deliveries} parts per {bound.cycle_seconds:.3f} s cycle of "
-            f"{len(bound.cycle)} actions; {bound.states} states searched)"
+            f"throughput bound without failures: {exact.parts_per_hour:.2f} parts/h "
+            f"({exact.cycle_deliveries} parts per {exact.cycle_seconds:.3f} s cycle of "
+            f"{len(exact.cycle)} actions; {exact.states} states searched)"
         )
     if args.seed is not None:
         seeds = [args.seed + i for i in range(args.episodes)]

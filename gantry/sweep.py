@@ -639,6 +639,14 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
             row["unguarded - greedy"] = confidence(unguarded)
         long = [d["long_run"]["failures"]["agent"]["throughput"] for d in done]
         row["long run"] = confidence(long)
+        best = _best_bound(out / next(n for n, d in members if d is not None), done[0])
+        row["bound"] = best
+        row["agent share"] = confidence([a / best for a in agent])
+        greedy = [d["episodes"]["greedy"]["throughput_mean"] for d in done]
+        row["greedy share"] = confidence([g / best for g in greedy])
+        row["long run share"] = confidence([x / best for x in long])
+        greedy_long = [d["long_run"]["failures"]["greedy"]["throughput"] for d in done]
+        row["greedy long run share"] = confidence([x / best for x in greedy_long])
         rows.append(row)
     lines = [f"# Sweep {held['name']!r} ({out})", ""]
     evaluation = held["evaluate"]
@@ -650,7 +658,9 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
     lines.append("")
     guarded = any("unguarded - greedy" in row for row in rows)
     header = ["group", "seeds", "agent /h", "agent − greedy", "ahead of greedy",
-              "agent − optimal cycle", f"{evaluation['hours']:g} h run /h"]  # fmt: skip
+              "agent − optimal cycle", f"{evaluation['hours']:g} h run /h",
+              "best bound /h", "share of it: agent (greedy)",
+              f"{evaluation['hours']:g} h run's share: agent (greedy)"]  # fmt: skip
     if guarded:  # runs whose agent acts with the livelock guard (gantry-eval)
         header.insert(5, "without the livelock guard − greedy")
     lines.append("| " + " | ".join(header) + " |")
@@ -675,6 +685,10 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
             "—" if ahead is None else f"{ahead} of {n}",
             cell(row.get("agent - optimal-cycle")),
             cell(row["long run"]).replace("+", ""),
+            f"{row['bound']:.2f}",
+            f"{100 * row['agent share'][0]:.1f} % ({100 * row['greedy share'][0]:.1f} %)",
+            f"{100 * row['long run share'][0]:.1f} % "
+            f"({100 * row['greedy long run share'][0]:.1f} %)",
         ]
         if guarded:
             values.insert(5, cell(row.get("unguarded - greedy")))
@@ -682,6 +696,19 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
     if missing:
         lines += ["", f"Not evaluated (failed or not run yet): {', '.join(missing)}."]
     return "\n".join(lines) + "\n", rows
+
+
+def _best_bound(point: Path, evaluation: dict[str, Any]) -> float:
+    """The best bound a point's evaluation gives (older evaluations: computed anew from
+    the point's cell, as gantry-eval would)."""
+    if "bound" in evaluation:
+        return float(evaluation["bound"]["best"])
+    from gantry.cellfile import run_cell
+    from gantry.experiments import bounds_of
+
+    settings = point / "settings.json"
+    cell = run_cell(json.loads(settings.read_text()), str(settings))
+    return float(bounds_of(cell, "optimal-cycle" in evaluation.get("baselines", ()))["best"])
 
 
 def write_report(out: Path) -> str:

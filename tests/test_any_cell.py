@@ -582,8 +582,13 @@ def test_the_livelock_guard_in_use_hands_a_stuck_model_to_greedy(tmp_path: Path)
     guard = results["livelock_guard"]
     assert UNGUARDED in results["episodes"] and "greedy" in guard["unguarded_paired"]
     assert guard["after_actions"] == guarded.guard_after
+    bound = results["bound"]  # flow-line: the exact bound is the best
+    assert bound["best"] == bound["exact_without_failures"] < bound["capacity"]["parts_per_hour"]
+    greedy = results["episodes"]["greedy"]["throughput_mean"]
+    assert bound["shares"]["greedy"] == pytest.approx(greedy / bound["best"]) and greedy > 0
     assert UNGUARDED in results["long_run"]["failures"] and UNGUARDED not in results["baselines"]
     text = report_text(out, results)
+    assert "best bound 71.08 parts/h (capacity bound 81.26 (gantry)" in text
     assert (
         "livelock guard (the greedy rule acts after" in text
         and "without it: agent - greedy" in text

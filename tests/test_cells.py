@@ -281,4 +281,16 @@ def test_gantry_sim_plays_a_cell_file(capsys: pytest.CaptureFixture[str]) -> Non
     assert sim_main([*argv, "--policy", "optimal-cycle", "--bound"]) == 0
     out = capsys.readouterr().out
     assert "throughput bound without failures: 71.08 parts/h" in out
+    assert "capacity bound with failures: 81.26 parts/h (the least of gantry 81.26" in out
     assert "optimal-cycle against greedy, paired" in out
+
+
+def test_gantry_sim_bound_of_a_cell_beyond_the_exact_bound(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from gantry.sim import main as sim_main
+
+    assert sim_main(["--cell", "large", "--episodes", "1", "--bound"]) == 0
+    out = capsys.readouterr().out
+    assert "capacity bound with failures: 76.90 parts/h" in out
+    assert "exact throughput bound without failures: not computed (the bound needs constant" in out

@@ -130,7 +130,7 @@ def test_a_failing_point_is_reported_and_the_others_finish(
     assert len(rows) == 1 and rows[0]["seeds"] == 1
     assert "Not evaluated (failed or not run yet): diverges." in text_report
     # one seed: a mean, and no spread or interval pretending to be one of width 0
-    (line,) = [row for row in text_report.splitlines() if row.endswith("(one seed) |")]
+    (line,) = [row for row in text_report.splitlines() if "(one seed)" in row]
     assert line.count("(one seed)") == 4 and "[" not in line
     assert main(["--report", str(out)]) == 0
     table = list(csv.DictReader((out / "report.csv").open()))
@@ -305,7 +305,8 @@ def test_an_auto_sweep_reports_its_agent_without_the_livelock_guard(tmp_path: Pa
     assert main([str(path), "--out", str(out)]) == 0
     text_report, rows = report(out)
     assert "without the livelock guard − greedy" in text_report
-    assert "unguarded - greedy" in rows[0]
+    assert "unguarded - greedy" in rows[0] and rows[0]["bound"] == pytest.approx(71.08, abs=0.01)
+    assert "| 71.08 | " in text_report
     assert "without the livelock guard" not in report_of_fast(tmp_path)
 
 
