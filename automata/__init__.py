@@ -33,9 +33,11 @@ from automata.errors import (
     InvalidStateError,
     InvalidSymbolError,
     InvalidWordError,
+    LTLSyntaxError,
     NondeterminismError,
 )
 from automata.hoa import read_hoa, write_hoa
+from automata.ltl import LTL, format_ltl, parse_ltl
 from automata.omega import DeterministicOmegaAutomaton, NondeterministicOmegaAutomaton
 from automata.transducers import Mealy, Moore
 from automata.words import Lasso, format_lasso, format_word, parse_lasso, parse_word
@@ -43,6 +45,7 @@ from automata.words import Lasso, format_lasso, format_word, parse_lasso, parse_
 __all__ = [
     "DFA",
     "FALSE",
+    "LTL",
     "TRUE",
     "And",
     "AutomatonError",
@@ -62,6 +65,7 @@ __all__ = [
     "InvalidStateError",
     "InvalidSymbolError",
     "InvalidWordError",
+    "LTLSyntaxError",
     "Lasso",
     "Mealy",
     "Moore",
@@ -74,8 +78,10 @@ __all__ = [
     "Streett",
     "determinise",
     "format_lasso",
+    "format_ltl",
     "format_word",
     "parse_lasso",
+    "parse_ltl",
     "parse_word",
     "read_hoa",
     "write_hoa",

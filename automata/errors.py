@@ -46,3 +46,11 @@ class HOAError(AutomatonError, ValueError):
     def __init__(self, message: str, *, line: int | None = None) -> None:
         self.line = line
         super().__init__(f"line {line}: {message}" if line is not None else message)
+
+
+class LTLSyntaxError(AutomatonError, ValueError):
+    """LTL text cannot be parsed; ``column`` (1-based) is where it goes wrong."""
+
+    def __init__(self, message: str, *, column: int | None = None) -> None:
+        self.column = column
+        super().__init__(f"column {column}: {message}" if column is not None else message)

@@ -21,7 +21,12 @@ the greedy dispatching rule on the first review episode:
   exploration ended, the review throughput swung between 3 and 67 parts/h (mean 27 to
   38) with 9 counterfactual experiences per action, thesis or exact, and held at 49 to
   72 (mean 67 to 68) without them.
-- A livelock is ``max(20, 4 · A)`` actions without a positive reward.
+- A livelock is ``max(20, 4 · A)`` actions without a positive reward. In use (not in
+  the model selection's review), the application policy hands a model that has gone
+  that long without a delivery or a change of the grippers to the greedy rule until one
+  happens (``gantry.experiments.LearnedPolicy``).
+- Every approach's masks refuse the loads after which the cell is stuck for good
+  (``gantry.cell.dead_end``; ``deadlock_guard`` in settings.json, set by ``gantry-train``).
 - Model selection plays 20 review episodes every 10 episodes, each paired against
   greedy on the same episodes.
 - Without ``--episodes``, ``--minutes`` or ``--actions``, the budget is five times
