@@ -17,15 +17,20 @@ formula on a :class:`~automata.words.Lasso` of such letters exactly.
 from __future__ import annotations
 
 import functools
+import itertools
 import re
 from collections.abc import Callable, Collection, Hashable, Iterable
 from dataclasses import dataclass
 from typing import Final, Literal
 
+import networkx as nx
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from automata.errors import InvalidWordError, LTLSyntaxError
+from automata.acceptance import And as AndF
+from automata.acceptance import Buchi, Condition, EmersonLei, Inf, Parity
+from automata.errors import ConversionError, InvalidWordError, LTLSyntaxError
+from automata.omega import DeterministicOmegaAutomaton, NondeterministicOmegaAutomaton
 from automata.words import Lasso
 
 UnaryOp = Literal["!", "X", "F", "G"]
@@ -338,3 +343,378 @@ class _Evaluator:
 def atoms_of(formulas: Collection[LTL]) -> frozenset[str]:
     """The atoms named anywhere in ``formulas``."""
     return frozenset().union(*(f.atoms() for f in formulas))
+
+
+# ---------------------------------------------------------------------- to automata
+
+#: The largest tableau :func:`to_buchi` builds (nodes); beyond it, a ConversionError.
+MAX_TABLEAU_NODES = 20_000
+#: The most atoms a translation takes: the alphabet is every set of them.
+MAX_ATOMS = 10
+
+
+def negation_normal_form(formula: LTL) -> LTL:
+    """An equivalent formula over literals, constants, ``&``, ``|``, ``X``, ``U`` and
+    ``R`` only, negations on atoms, constants folded (``F f = true U f``, ``G f = false
+    R f``, ``f W g = g R (f | g)``, ``f M g = g U (f & g)``)."""
+    return _nnf(formula, False)
+
+
+def _nnf(f: LTL, negate: bool) -> LTL:
+    if isinstance(f, Constant):
+        return Constant(f.value != negate)
+    if isinstance(f, Atom):
+        return Unary("!", f) if negate else f
+    if isinstance(f, Unary):
+        if f.op == "!":
+            return _nnf(f.operand, not negate)
+        if f.op == "X":
+            return _x(_nnf(f.operand, negate))
+        if f.op == "F":  # F f = true U f; !F f = G !f = false R !f
+            inner = _nnf(f.operand, negate)
+            return _r(FALSE, inner) if negate else _u(TRUE, inner)
+        inner = _nnf(f.operand, negate)  # G
+        return _u(TRUE, inner) if negate else _r(FALSE, inner)
+    assert isinstance(f, Binary)
+    op, a, b = f.op, f.left, f.right
+    if op == "&" or op == "|":
+        both = (_nnf(a, negate), _nnf(b, negate))
+        return _or(*both) if (op == "|") != negate else _and(*both)
+    if op == "->":
+        return _nnf(Binary("|", Unary("!", a), b), negate)
+    if op in ("<->", "xor"):
+        same = (op == "<->") != negate
+        pos = _and(_nnf(a, False), _nnf(b, False))
+        if same:
+            return _or(pos, _and(_nnf(a, True), _nnf(b, True)))
+        return _or(_and(_nnf(a, False), _nnf(b, True)), _and(_nnf(a, True), _nnf(b, False)))
+    if op == "W":  # a W b = b R (a | b)
+        return _nnf(Binary("R", b, Binary("|", a, b)), negate)
+    if op == "M":  # a M b = b U (a & b)
+        return _nnf(Binary("U", b, Binary("&", a, b)), negate)
+    if op == "U":  # !(a U b) = !a R !b
+        return _r(_nnf(a, True), _nnf(b, True)) if negate else _u(_nnf(a, False), _nnf(b, False))
+    # R: !(a R b) = !a U !b
+    return _u(_nnf(a, True), _nnf(b, True)) if negate else _r(_nnf(a, False), _nnf(b, False))
+
+
+def _and(a: LTL, b: LTL) -> LTL:
+    if a == FALSE or b == FALSE:
+        return FALSE
+    if a in (TRUE, b):
+        return b
+    return a if b == TRUE else Binary("&", a, b)
+
+
+def _or(a: LTL, b: LTL) -> LTL:
+    if a == TRUE or b == TRUE:
+        return TRUE
+    if a in (FALSE, b):
+        return b
+    return a if b == FALSE else Binary("|", a, b)
+
+
+def _x(a: LTL) -> LTL:
+    return a if isinstance(a, Constant) else Unary("X", a)
+
+
+def _u(a: LTL, b: LTL) -> LTL:
+    if isinstance(b, Constant) or a in (FALSE, b):
+        return b  # a U true = true, a U false = false, false U b = b
+    if isinstance(b, Binary) and b.op == "U" and b.left == TRUE and a == TRUE:
+        return b  # F F b = F b
+    return Binary("U", a, b)
+
+
+def _r(a: LTL, b: LTL) -> LTL:
+    if isinstance(b, Constant) or a in (TRUE, b):
+        return b  # a R true = true, a R false = false, true R b = b
+    if isinstance(b, Binary) and b.op == "R" and b.left == FALSE and a == FALSE:
+        return b  # G G b = G b
+    if a == FALSE and isinstance(b, Binary) and b.op == "U" and b.left == TRUE:
+        return _recurrence(b.right)
+    return Binary("R", a, b)
+
+
+def _eventually(f: LTL) -> LTL | None:
+    """``g`` where ``f`` is ``F g`` (``true U g``)."""
+    return f.right if isinstance(f, Binary) and f.op == "U" and f.left == TRUE else None
+
+
+def _recurrence(f: LTL) -> LTL:
+    """``G F f``, with ``G F (g & F h) = G F g & G F h`` and ``G F X g = G F g`` (each
+    side recurs: after any ``g`` a later ``h`` comes), so that chains of obligations
+    under ``G F`` become separate recurrences."""
+    if isinstance(f, Unary) and f.op == "X":
+        return _recurrence(f.operand)
+    if isinstance(f, Binary) and f.op == "&":
+        for g, h in ((f.left, f.right), (f.right, f.left)):
+            inner = _eventually(h)
+            if inner is not None:
+                return _and(_recurrence(g), _recurrence(inner))
+    return Binary("R", FALSE, Binary("U", TRUE, f))
+
+
+def to_buchi(
+    formula: LTL | str, atoms: Iterable[str] | None = None
+) -> NondeterministicOmegaAutomaton:
+    """A generalised Büchi automaton for ``formula`` (the tableau of Gerth, Peled, Vardi
+    and Wolper on its negation normal form), states that lead to no accepting cycle
+    removed and bisimilar states merged. Letters are frozensets of ``atoms`` (default:
+    the formula's); states are numbered; one ``Inf`` set per ``U`` subformula
+    (``Buchi`` over every state but the initial one where there is none). Refuses more than
+    :data:`MAX_ATOMS` atoms or :data:`MAX_TABLEAU_NODES` nodes."""
+    if isinstance(formula, str):
+        formula = parse_ltl(formula)
+    names = frozenset(formula.atoms() if atoms is None else atoms)
+    if not formula.atoms() <= names:
+        missing = sorted(formula.atoms() - names)
+        raise ConversionError(f"the formula names atoms outside the alphabet's: {missing}")
+    if len(names) > MAX_ATOMS:
+        raise ConversionError(
+            f"{len(names)} atoms: the alphabet would have 2^{len(names)} letters "
+            f"(at most {MAX_ATOMS} atoms)"
+        )
+    root = negation_normal_form(formula)
+    nodes = _tableau(root)
+    untils = sorted(
+        {g for n in nodes for g in n.old if isinstance(g, Binary) and g.op == "U"}, key=str
+    )
+    letters = [
+        frozenset(c)
+        for k in range(len(names) + 1)
+        for c in itertools.combinations(sorted(names), k)
+    ]
+    ids = range(1, len(nodes) + 1)
+    allowed = {
+        i: [x for x in letters if n.positive <= x and not (n.negative & x)]
+        for i, n in zip(ids, nodes, strict=True)
+    }
+    graph: dict[int, set[int]] = {q: set() for q in (0, *ids)}
+    for i, n in zip(ids, nodes, strict=True):
+        for q in n.incoming:
+            graph[q].add(i)
+    sets = [
+        frozenset(i for i, n in zip(ids, nodes, strict=True) if u not in n.old or u.right in n.old)
+        for u in untils
+    ]
+    alive = _useful(graph, sets or [frozenset(ids)])
+    transitions: dict[Hashable, dict[Hashable, set[Hashable]]] = {}
+    for q in alive:
+        row: dict[Hashable, set[Hashable]] = {}
+        for r in graph[q]:
+            if r in alive:
+                for x in allowed[r]:
+                    row.setdefault(x, set()).add(r)
+        transitions[q] = row
+    states = sorted(alive | {0})
+    condition: Condition
+    if sets:
+        condition = EmersonLei(AndF(tuple(Inf(s & alive) for s in sets)))
+    else:
+        condition = Buchi(alive - {0})
+    return _quotient(
+        NondeterministicOmegaAutomaton(
+            states=states,
+            alphabet=letters,
+            transitions=transitions,
+            initial=[0],
+            condition=condition,
+        )
+    )
+
+
+def to_parity(
+    formula: LTL | str, atoms: Iterable[str] | None = None
+) -> DeterministicOmegaAutomaton:
+    """A deterministic min-even parity automaton for ``formula``: :func:`to_buchi`, then
+    Safra-Piterman determinisation (:func:`automata.determinise.determinise`)."""
+    from automata.determinise import determinise
+
+    return _minimise_parity(determinise(to_buchi(formula, atoms)))
+
+
+def _minimise_parity(automaton: DeterministicOmegaAutomaton) -> DeterministicOmegaAutomaton:
+    """Moore's minimisation with each state's priority as its output: merged states give
+    every word the same sequence of priorities, so the language stays."""
+    condition = automaton.condition
+    assert isinstance(condition, Parity)
+    priority = dict(condition.priorities)
+    states = sorted(automaton.states, key=repr)
+    symbols = sorted(automaton.alphabet, key=repr)
+    block: dict[Hashable, int] = {q: priority[q] for q in states}
+    count = len(set(block.values()))
+    while True:
+        names: dict[tuple[object, ...], int] = {}
+        refined = {
+            q: names.setdefault(
+                (block[q], *(block.get(automaton.step(q, a), -1) for a in symbols)), len(names)
+            )
+            for q in states
+        }
+        if len(names) == count:
+            break
+        block, count = refined, len(names)
+    final = refined
+    transitions: dict[Hashable, dict[Hashable, Hashable]] = {}
+    for q in states:
+        row = transitions.setdefault(final[q], {})
+        for a in symbols:
+            target = automaton.step(q, a)
+            if target is not None:
+                row[a] = final[target]
+    return DeterministicOmegaAutomaton(
+        states=set(final.values()),
+        alphabet=automaton.alphabet,
+        transitions=transitions,
+        initial=final[automaton.initial],
+        condition=Parity({final[q]: priority[q] for q in states}, order="min", kind="even"),
+    )
+
+
+@dataclass
+class _Node:
+    incoming: set[int]
+    old: frozenset[LTL]
+    next: frozenset[LTL]
+    positive: frozenset[str] = frozenset()
+    negative: frozenset[str] = frozenset()
+
+
+def _tableau(root: LTL) -> list[_Node]:
+    nodes: list[_Node] = []
+    index: dict[tuple[frozenset[LTL], frozenset[LTL]], int] = {}
+    todo: list[tuple[set[int], frozenset[LTL], frozenset[LTL], frozenset[LTL]]] = [
+        ({0}, frozenset({root}), frozenset(), frozenset())
+    ]
+    while todo:
+        incoming, new, old, nxt = todo.pop()
+        if not new:
+            key = (old, nxt)
+            if key in index:
+                nodes[index[key] - 1].incoming |= incoming
+                continue
+            if len(nodes) >= MAX_TABLEAU_NODES:
+                raise ConversionError(
+                    f"the tableau passed {MAX_TABLEAU_NODES} nodes (formula of depth "
+                    f"{root.depth()} in negation normal form)"
+                )
+            literals = [g for g in old if isinstance(g, Atom | Unary) and _literal(g)]
+            node = _Node(
+                set(incoming),
+                old,
+                nxt,
+                frozenset(g.name for g in literals if isinstance(g, Atom)),
+                frozenset(
+                    g.operand.name
+                    for g in literals
+                    if isinstance(g, Unary) and isinstance(g.operand, Atom)
+                ),
+            )
+            nodes.append(node)
+            index[key] = len(nodes)
+            todo.append(({len(nodes)}, nxt, frozenset(), frozenset()))
+            continue
+        eta = min(new, key=str)
+        new = new - {eta}
+        done = old | {eta}
+        if isinstance(eta, Constant) or _literal(eta):
+            if eta == FALSE or _complement(eta) in old:
+                continue
+            todo.append((incoming, new, done, nxt))
+        elif isinstance(eta, Unary):  # X
+            todo.append((incoming, new, done, nxt | {eta.operand}))
+        else:
+            assert isinstance(eta, Binary)
+            a, b = eta.left, eta.right
+            if eta.op == "&":
+                todo.append((incoming, new | ({a, b} - old), done, nxt))
+            elif eta.op == "|":
+                todo.append((incoming, new | ({a} - old), done, nxt))
+                todo.append((incoming, new | ({b} - old), done, nxt))
+            elif eta.op == "U":  # b now, or a now and a U b next
+                todo.append((incoming, new | ({a} - old), done, nxt | {eta}))
+                todo.append((incoming, new | ({b} - old), done, nxt))
+            else:  # R: b now and (a now, or a R b next)
+                todo.append((incoming, new | ({b} - old), done, nxt | {eta}))
+                todo.append((incoming, new | ({a, b} - old), done, nxt))
+    return nodes
+
+
+def _literal(f: LTL) -> bool:
+    return isinstance(f, Atom) or (
+        isinstance(f, Unary) and f.op == "!" and isinstance(f.operand, Atom)
+    )
+
+
+def _complement(f: LTL) -> LTL:
+    if isinstance(f, Constant):
+        return Constant(not f.value)
+    return f.operand if isinstance(f, Unary) else Unary("!", f)
+
+
+def _useful(graph: dict[int, set[int]], sets: list[frozenset[int]]) -> frozenset[int]:
+    """The states reachable from 0 that reach a cycle meeting every set."""
+    g: nx.DiGraph[int] = nx.DiGraph()
+    g.add_nodes_from(graph)
+    g.add_edges_from((q, r) for q, rs in graph.items() for r in rs)
+    reach = nx.descendants(g, 0) | {0}
+    good: set[int] = set()
+    for component in nx.strongly_connected_components(g.subgraph(reach)):
+        cyclic = len(component) > 1 or any(q in graph[q] for q in component)
+        if cyclic and all(not s.isdisjoint(component) for s in sets):
+            good |= component
+    keep = set(good)
+    for q in good:
+        keep |= nx.ancestors(g, q)
+    return frozenset(keep & reach)
+
+
+def _quotient(automaton: NondeterministicOmegaAutomaton) -> NondeterministicOmegaAutomaton:
+    """The automaton with bisimilar states merged: states in a block belong to the
+    same acceptance sets and reach the same blocks on each letter, so that every run
+    of the quotient is one of the original's with the same sets met."""
+    condition = automaton.condition
+    sets = (
+        [condition.accepting]
+        if isinstance(condition, Buchi)
+        else [a.states for a in condition.expression.args]  # type: ignore[attr-defined]
+    )
+    states = sorted(automaton.states, key=repr)
+    block = {q: (q in automaton.initial, tuple(q in s for s in sets)) for q in states}
+    while True:
+        signature = {
+            q: (
+                block[q],
+                frozenset(
+                    (a, block[r])
+                    for a, targets in automaton.transitions.get(q, {}).items()
+                    for r in targets
+                ),
+            )
+            for q in states
+        }
+        names: dict[object, int] = {}
+        refined = {q: names.setdefault(signature[q], len(names)) for q in states}
+        if len(names) == len(set(block.values())):
+            break
+        block = refined  # type: ignore[assignment]
+    final = {q: names[signature[q]] for q in states}
+    transitions: dict[Hashable, dict[Hashable, set[Hashable]]] = {}
+    for q, row in automaton.transitions.items():
+        out = transitions.setdefault(final[q], {})
+        for a, targets in row.items():
+            out.setdefault(a, set()).update(final[r] for r in targets)
+    merged = [frozenset(final[q] for q in s) for s in sets]
+    new: Condition = (
+        Buchi(merged[0])
+        if isinstance(condition, Buchi)
+        else EmersonLei(AndF(tuple(Inf(s) for s in merged)))
+    )
+    return NondeterministicOmegaAutomaton(
+        states=set(final.values()),
+        alphabet=automaton.alphabet,
+        transitions=transitions,
+        initial={final[q] for q in automaton.initial},
+        condition=new,
+    )

@@ -143,3 +143,71 @@ def test_letters_must_be_sets_of_atom_names() -> None:
         holds("a", Lasso(["a"], ["b"]))
     with pytest.raises(AutomatonError, match="atoms are names"):
         holds("a", Lasso([frozenset({1})], [frozenset()]))
+
+
+# ---------------------------------------------------------------- to automata
+
+
+@settings(max_examples=300, deadline=None)
+@given(formulas(5), st.lists(lassos, min_size=1, max_size=4))
+def test_the_buchi_automaton_accepts_exactly_where_the_formula_holds(
+    f: LTL, words: list[Lasso]
+) -> None:
+    from automata.ltl import to_buchi
+
+    automaton = to_buchi(f, atoms=ATOMS)
+    for w in words:
+        assert automaton.accepts(w) == holds(f, w), (format_ltl(f), w)
+
+
+@settings(max_examples=100, deadline=None)
+@given(formulas(3), st.lists(lassos, min_size=1, max_size=4))
+def test_the_parity_automaton_accepts_the_same_words(f: LTL, words: list[Lasso]) -> None:
+    from automata.ltl import to_parity
+
+    automaton = to_parity(f, atoms=ATOMS)
+    for w in words:
+        assert automaton.accepts(w) == holds(f, w), (format_ltl(f), w)
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(5), lassos)
+def test_negation_normal_form_keeps_the_meaning(f: LTL, w: Lasso) -> None:
+    from automata.ltl import negation_normal_form
+
+    g = negation_normal_form(f)
+    assert holds(g, w) == holds(f, w)
+    ops = {n.op for n in _subformulas(g) if isinstance(n, Unary | Binary)}
+    assert ops <= {"!", "X", "&", "|", "U", "R"}
+    assert all(
+        isinstance(n.operand, Atom) for n in _subformulas(g) if isinstance(n, Unary) and n.op == "!"
+    )
+
+
+def _subformulas(f: LTL) -> list[LTL]:
+    if isinstance(f, Unary):
+        return [f, *_subformulas(f.operand)]
+    if isinstance(f, Binary):
+        return [f, *_subformulas(f.left), *_subformulas(f.right)]
+    return [f]
+
+
+def test_translation_limits_are_errors() -> None:
+    from automata import ConversionError
+    from automata.ltl import to_buchi
+
+    with pytest.raises(ConversionError, match="outside the alphabet's: \\['c'\\]"):
+        to_buchi("a U c", atoms=["a"])
+    many = " & ".join(f"F p{i}" for i in range(11))
+    with pytest.raises(ConversionError, match="11 atoms"):
+        to_buchi(many)
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(3), formulas(3), lassos)
+def test_recurrence_rewriting_keeps_the_meaning(g: LTL, h: LTL, w: Lasso) -> None:
+    from automata.ltl import negation_normal_form, to_buchi
+
+    chain = Unary("G", Unary("F", Binary("&", g, Unary("F", Unary("X", h)))))
+    assert holds(negation_normal_form(chain), w) == holds(chain, w)
+    assert to_buchi(chain, atoms=ATOMS).accepts(w) == holds(chain, w)
