@@ -16,6 +16,7 @@ if TYPE_CHECKING:
     from rewardmachines.errors import AssumeViolation, DSLError, RewardMachineError
     from rewardmachines.formulas import holds, simplified_label
     from rewardmachines.library import BUILTIN, builtin, builtin_path
+    from rewardmachines.ltl import from_ltl
     from rewardmachines.machine import RewardMachine, Run, Step, Transition
     from rewardmachines.reference import load_reference, read_reference, write_reference
     from rewardmachines.words import format_valuation_word, parse_valuation_word
@@ -36,6 +37,7 @@ _WHERE = {
     "BUILTIN": "rewardmachines.library",
     "builtin": "rewardmachines.library",
     "builtin_path": "rewardmachines.library",
+    "from_ltl": "rewardmachines.ltl",
     "RewardMachine": "rewardmachines.machine",
     "Run": "rewardmachines.machine",
     "Step": "rewardmachines.machine",
@@ -62,6 +64,7 @@ __all__ = [
     "builtin_path",
     "check",
     "format_valuation_word",
+    "from_ltl",
     "holds",
     "load",
     "load_reference",

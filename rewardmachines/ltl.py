@@ -1,0 +1,172 @@
+"""A continuing task from an LTL formula: ``from_ltl`` and ``rm-from-ltl``.
+
+The formula becomes a deterministic parity automaton (:func:`automata.ltl.to_parity`);
+its states become the machine's, each transition's letters one guard (a small formula
+over the atoms), and 𝓕 every set of states a run can stay in forever whose least
+priority is even: the machine accepts a lasso exactly when the formula holds on it.
+Rewards: 1 on every transition into a state of even priority (where the parity
+automaton sees progress: a flash of its Safra tree), 0 elsewhere. States from which the
+formula can no longer hold (a violated safety part) become one state: a terminal state
+whose δ_f starts a fresh round from the initial state (``violation="restart"``, the
+default, as the office world's ``broke``), or a rejecting sink (``violation="sink"``:
+the machine's language is then exactly the formula's, but rm-check reports that 𝓕
+is out of reach from the sink, which a continuing task must not allow).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+from collections.abc import Hashable, Sequence
+from pathlib import Path
+from typing import Literal
+
+import networkx as nx
+import sympy
+from sympy.logic import SOPform
+
+from automata import AutomatonError, Parity
+from automata.ltl import LTL, format_ltl, parse_ltl, to_parity
+from rewardmachines.errors import RewardMachineError
+from rewardmachines.machine import RewardMachine, Transition
+
+Violation = Literal["sink", "restart"]
+#: The most states a machine from a formula may have: 𝓕 lists the sets of states a run
+#: can stay in, found among all subsets of each strongly connected part.
+MAX_LTL_MACHINE_STATES = 16
+
+
+def from_ltl(
+    formula: LTL | str,
+    *,
+    violation: Violation = "restart",
+    progress_reward: float = 1.0,
+    violation_reward: float = 0.0,
+    name: str | None = None,
+) -> RewardMachine:
+    """The reward machine of ``formula`` (the module's text says how it is built)."""
+    if violation not in ("sink", "restart"):
+        raise RewardMachineError(f"violation must be 'sink' or 'restart', not {violation!r}")
+    try:
+        f = parse_ltl(formula) if isinstance(formula, str) else formula
+        automaton = to_parity(f)
+    except AutomatonError as error:
+        raise RewardMachineError(f"formula: {error}") from None
+    condition = automaton.condition
+    assert isinstance(condition, Parity)
+    priority = dict(condition.priorities)
+    atoms = sorted(f.atoms())
+    graph: nx.DiGraph[Hashable] = nx.DiGraph()
+    graph.add_nodes_from(automaton.states)
+    graph.add_edges_from((q, r) for q, _, r in automaton.edges())
+    reachable = nx.descendants(graph, automaton.initial) | {automaton.initial}
+    table: list[frozenset[Hashable]] = []
+    for component in nx.strongly_connected_components(graph.subgraph(reachable)):
+        if len(component) > MAX_LTL_MACHINE_STATES:
+            raise RewardMachineError(
+                f"formula: a strongly connected part of {len(component)} states; 𝓕 is found "
+                f"among its subsets, at most {MAX_LTL_MACHINE_STATES}"
+            )
+        members = sorted(component, key=repr)
+        for k in range(1, len(members) + 1):
+            for subset in itertools.combinations(members, k):
+                part = graph.subgraph(subset)
+                cyclic = k > 1 or graph.has_edge(subset[0], subset[0])
+                even = min(priority[q] for q in subset) % 2 == 0
+                if cyclic and even and nx.is_strongly_connected(part):
+                    table.append(frozenset(subset))
+    if not table:
+        raise RewardMachineError(
+            f"formula: {format_ltl(f)} holds on no infinite word: there is no task to learn"
+        )
+    live = set().union(*table)
+    alive = {q for q in reachable if q in live or nx.descendants(graph, q) & live}
+    names: dict[Hashable, str] = {}
+    order = [automaton.initial, *sorted(alive - {automaton.initial}, key=repr)]
+    for q in order:
+        if q in alive:
+            names[q] = f"q{len(names)}"
+    dead = "violated" if violation == "restart" else "rejected"
+    states = [*dict.fromkeys(names.values())]
+    grouped: dict[tuple[str, str], list[frozenset[str]]] = {}
+    for q, letter, r in automaton.edges():
+        if q not in reachable or names.get(q) == dead or q not in names:
+            continue
+        target = names.get(r, dead)
+        grouped.setdefault((names[q], target), []).append(letter)  # type: ignore[arg-type]
+    if any(t == dead for _, t in grouped) and dead not in states:
+        states.append(dead)
+    transitions = []
+    for (source, target), letters in grouped.items():
+        if target == dead:
+            reward = violation_reward
+        else:
+            entered = [r for r in alive if names[r] == target]
+            reward = progress_reward if priority[entered[0]] % 2 == 0 else 0.0
+        transitions.append(Transition(source, target, _guard(letters, atoms), reward))
+    terminal: list[str] = []
+    if dead in states:
+        if violation == "restart" and names[automaton.initial] != dead:
+            terminal.append(dead)
+            transitions.append(Transition(dead, names[automaton.initial], sympy.true, 0.0, True))
+        else:
+            transitions.append(Transition(dead, dead, sympy.true, 0.0))
+    accepting = [{names[q] for q in s} for s in table if all(q in names for q in s)]
+    return RewardMachine(
+        states=states,
+        propositions=atoms,
+        initial=names[automaton.initial],
+        transitions=transitions,
+        terminal=terminal,
+        accepting=accepting,
+        name=name or format_ltl(f),
+    )
+
+
+def _guard(letters: Sequence[frozenset[str]], atoms: Sequence[str]) -> sympy.Basic:
+    """The letters as one small formula over ``atoms`` (a sum of products)."""
+    symbols = [sympy.Symbol(a) for a in atoms]
+    if len(letters) == 2 ** len(atoms):
+        return sympy.true
+    minterms = [[int(a in letter) for a in atoms] for letter in letters]
+    return SOPform(symbols, minterms)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="rm-from-ltl",
+        description="Write the reward machine of an LTL formula over infinite words "
+        "(a continuing task) as a .rm file.",
+    )
+    parser.add_argument("formula", help="the formula, e.g. 'G F (a & F b) & G !n'")
+    parser.add_argument("-o", "--output", required=True, help="the .rm file to write")
+    parser.add_argument(
+        "--violation",
+        choices=["restart", "sink"],
+        default="restart",
+        help="a violated safety part: a terminal state whose δ_f starts a fresh round "
+        "(default) or a rejecting sink",
+    )
+    parser.add_argument("--force", action="store_true", help="overwrite an existing file")
+    args = parser.parse_args(argv)
+    out = Path(args.output)
+    if out.exists() and not args.force:
+        parser.error(f"{out} exists (pass --force to overwrite it)")
+    from rewardmachines.dsl import to_dsl
+
+    try:
+        machine = from_ltl(args.formula, violation=args.violation)
+    except RewardMachineError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    out.write_text(to_dsl(machine), encoding="utf-8")
+    print(
+        f"{out}: {len(machine.states)} states, {len(machine.transitions)} transitions, "
+        f"{len(machine.accepting)} sets in 𝓕"
+    )
+    return 0
+
+
+def cli() -> None:
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""Reward machines from LTL (rewardmachines.ltl): the machine accepts a lasso exactly
+when the formula holds on it, every machine passes the checks, and rm-from-ltl writes
+a file rm-check reads."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from automata.ltl import LTL, format_ltl, holds
+from automata.words import Lasso
+from rewardmachines import RewardMachineError, check, load
+from rewardmachines.ltl import from_ltl, main
+from tests.test_ltl import formulas, lassos
+
+CYCLE = "continuing: cycle of two or more states"
+REACHABLE = "continuing: an 𝓕 set stays reachable"
+
+
+def restricted(w: Lasso, atoms: frozenset[str]) -> Lasso:
+    return Lasso([x & atoms for x in w.prefix], [x & atoms for x in w.cycle])
+
+
+@settings(max_examples=150, deadline=None)
+@given(formulas(3), st.lists(lassos, min_size=1, max_size=4))
+def test_the_machine_accepts_exactly_where_the_formula_holds(f: LTL, words: list[Lasso]) -> None:
+    try:
+        machine = from_ltl(f, violation="sink")
+    except RewardMachineError as error:
+        words_ok = ("strongly connected part", "holds on no infinite word")
+        assert any(w in str(error) for w in words_ok), str(error)
+        if "holds on no" in str(error):
+            assert not any(holds(f, w) for w in words)
+        return
+    # a formula need not be a continuing task (``a``: only the first step matters; a
+    # rejecting sink leaves 𝓕 behind): those two checks may fail, no other
+    failed = {r.name for r in check(machine).failures()}
+    assert failed <= {CYCLE, REACHABLE}, failed
+    for w in words:
+        assert machine.accepts(restricted(w, f.atoms())) == holds(f, w), (format_ltl(f), w)
+
+
+def test_the_patrol_with_a_fresh_round_after_a_violation() -> None:
+    patrol = "G F (a & F (b & F (c & F d))) & G !n"
+    machine = from_ltl(patrol)  # violation="restart"
+    assert check(machine).well_formed and machine.terminal == {"violated"}
+    rounds = Lasso([], [{"a"}, {"b"}, {"c"}, {"d"}])
+    assert machine.accepts(rounds)
+    assert not machine.accepts(Lasso([], [{"a"}, {"b"}, {"c"}]))
+    # a full round pays: some reward on each lap of the cycle
+    run = machine.run([{"a"}, {"b"}, {"c"}, {"d"}] * 3)
+    assert run is not None and sum(run.rewards) > 0
+    broken = machine.run([{"a"}, {"n"}])
+    assert broken is not None and broken.passed == ("violated",)
+    assert broken.states[-1] == machine.initial
+    sink = from_ltl(patrol, violation="sink")
+    assert not sink.terminal and not sink.accepts(Lasso([{"n"}], [{"a"}, {"b"}, {"c"}, {"d"}]))
+    assert {r.name for r in check(sink).failures()} == {REACHABLE}
+
+
+def test_rm_from_ltl_writes_a_machine_rm_check_reads(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "task.rm"
+    assert main(["G (a -> F b)", "-o", str(out)]) == 0
+    assert "states" in capsys.readouterr().out
+    machine = load(out)
+    assert check(machine).well_formed and machine.accepts(Lasso([], [{"a"}, {"b"}]))
+    assert not machine.accepts(Lasso([{"b"}], [{"a"}]))
+    with pytest.raises(SystemExit):
+        main(["G a", "-o", str(out)])  # an existing file is not overwritten
+    assert "exists (pass --force" in capsys.readouterr().err
+    assert main(["G (a", "-o", str(tmp_path / "bad.rm")]) == 2
+    assert "error: formula: column 5: the formula ends too early" in capsys.readouterr().err
