@@ -332,7 +332,9 @@ def run_training(
     # a wall-clock budget is the run's total, as --episodes is: a resumed run gets what
     # its earlier episodes left
     budget = minutes * 60 - spent_seconds(out, trainer.episode) if minutes else None
-    deadline = time.monotonic() + budget if budget is not None else None
+    # the budget is spent by the episodes' own wall_seconds, the measure a resume reads
+    # back (spent_seconds): a run stopped by its minutes stays stopped on --resume
+    used = 0.0
     if budget is not None and budget <= 0:
         trainer.stop_requested = True
     started = last_tick = time.monotonic()
@@ -347,9 +349,10 @@ def run_training(
     board = _tensorboard(out, trainer.episode) if tensorboard else None
 
     def report(record: dict[str, Any]) -> None:
-        nonlocal last_tick
+        nonlocal last_tick, used
         now = time.monotonic()
-        if deadline is not None and now >= deadline:
+        used += float(record.get("wall_seconds", 0.0))
+        if budget is not None and used >= budget:
             trainer.stop_requested = True
         if "review_throughput" in record:
             reviewed.append(record["review_throughput"])
