@@ -7,7 +7,8 @@ the time to generate and check it; simulator steps per second (random actions); 
 per second of the adjusted approach's environment (the reward-machine wrapper with the
 thesis's CRM) and its experiences per action, the same with sampled CRM (at most 9
 experiences per action) and with ``--preset auto``'s (the real experience alone, with
-each next state's allowed actions recorded); the size and solve time of the bound's
+each next state's allowed actions recorded, the machine state as features and the
+deadlock guard's masks); the size and solve time of the bound's
 graph (refused beyond --bound-limit states). Run:
 ``python benchmarks/bench_cells.py [--out docs/figures/cell_scaling.png] [--only shipped]``.
 """
@@ -92,6 +93,9 @@ def measure(config: CellConfig, bound_limit: int) -> dict[str, Any]:
     env.sample_counterfactuals(MAX_EXPERIENCES)
     env.reset(seed=1)
     row["sampled env steps/s"] = rate(env_step, lambda: env.reset(), actions[: STEPS // 4])
+    # the auto preset's own environment: grippers as features, dead-end loads masked
+    env = make_env("adjusted", "thesis", config, "features", deadlock_guard=True)
+    assert isinstance(env, RewardMachineEnv)
     env.sample_counterfactuals(AUTO_EXPERIENCES)
     env.record_masks()
     env.reset(seed=1)
