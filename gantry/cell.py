@@ -169,6 +169,25 @@ def dead_end(
     return not any(lay.finished[c] or lay.next_stage[c] in open_stages for c in after)
 
 
+def refuse_dead_ends(
+    mask: list[bool],
+    location: int,
+    head: int,
+    stations: tuple[int, ...] | list[int],
+    grippers: tuple[int, ...] | list[int],
+    layout: Layout | None = None,
+    parts: tuple[int, ...] | list[int] | None = None,
+) -> list[bool]:
+    """``mask`` (the actions that are no error) without the :func:`dead_end` loads: the
+    deadlock guard's mask, the one rule the env's and the labelling's masks share."""
+    lay = layout or _THESIS
+    guarded = list(mask)
+    for a in range(lay.n_moves, lay.n_moves + len(grippers)):
+        if guarded[a] and dead_end(a, location, head, stations, grippers, lay, parts):
+            guarded[a] = False
+    return guarded
+
+
 class Outcome(NamedTuple):
     """What one action did."""
 
@@ -538,10 +557,8 @@ class GantryCell:
     def action_mask(self, deadlock_guard: bool = False) -> list[bool]:
         """Which actions are not errors now (``deadlock_guard``: nor :func:`dead_end` loads)."""
         mask = [self.verdict(a)[0] == OK for a in range(self.config.n_actions)]
-        if deadlock_guard:
-            args = (self.location, self.head, self.stations, self.grippers, self.layout)
-            moves = self.layout.n_moves
-            for a in range(moves, moves + len(self.grippers)):
-                if mask[a] and dead_end(a, *args, self.parts):
-                    mask[a] = False
-        return mask
+        if not deadlock_guard:
+            return mask
+        return refuse_dead_ends(
+            mask, self.location, self.head, self.stations, self.grippers, self.layout, self.parts
+        )

@@ -26,7 +26,15 @@ from gantry.commands import APPROACHES, eval_parser, extra_missing, train_parser
 from gantry.config import CellConfig, ConfigError, Distribution
 from gantry.counterfactual import GantryCounterfactuals
 from gantry.env import GantryEnv
-from gantry.evaluation import Baseline, EpisodeResult, EvalPolicy, compare, play, summary
+from gantry.evaluation import (
+    Baseline,
+    EpisodeResult,
+    EvalPolicy,
+    cell_of,
+    compare,
+    play,
+    summary,
+)
 from gantry.labelling import GantryLabelling
 from gantry.machine import CellNaming, machine_for, state_features
 from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
@@ -508,7 +516,7 @@ class LearnedPolicy:
     def act(self, env: gym.Env[Any, int], obs: Any, info: dict[str, Any]) -> int:
         self.acted += 1
         if self.guard_after:
-            cell = env.unwrapped.cell  # type: ignore[attr-defined]
+            cell = cell_of(env)
             progress = (cell.delivered, tuple(cell.grippers))
             if progress != self._progress:
                 self._progress, self._still = progress, 0
@@ -760,6 +768,14 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
+def _paired_text(p: dict[str, Any]) -> str:
+    """A paired difference as gantry-eval prints it."""
+    return (
+        f"{p['mean_difference']:+.2f} parts/h (standard error {p['standard_error']:.2f}; "
+        f"wins/ties/losses {p['wins']}/{p['ties']}/{p['losses']})"
+    )
+
+
 def _share(part: int, whole: int) -> str:
     return f"{part:,} ({100 * part / max(whole, 1):.1f} %)"
 
@@ -783,11 +799,7 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
             f"{e['errors_mean']:.2f} errors per episode"
         )
     for against, p in results["paired"].items():
-        lines.append(
-            f"  agent - {against:14s} {p['mean_difference']:+.2f} parts/h "
-            f"(standard error {p['standard_error']:.2f}; wins/ties/losses "
-            f"{p['wins']}/{p['ties']}/{p['losses']})"
-        )
+        lines.append(f"  agent - {against:14s} {_paired_text(p)}")
     if "bound" in results:
         b = results["bound"]
         exact = b.get("exact_without_failures")
@@ -805,11 +817,7 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
             "validation actions"
         )
         for against, p in guard["unguarded_paired"].items():
-            lines.append(
-                f"  without it: agent - {against} {p['mean_difference']:+.2f} parts/h "
-                f"(standard error {p['standard_error']:.2f}; wins/ties/losses "
-                f"{p['wins']}/{p['ties']}/{p['losses']})"
-            )
+            lines.append(f"  without it: agent - {against} {_paired_text(p)}")
     for label, row in results["long_run"].items():
         shown = ("agent", *((UNGUARDED,) if UNGUARDED in row else ()))
         shown += tuple(results.get("baselines", BASELINES))

@@ -11,7 +11,7 @@ grippers. Out of a terminal state (Error), the label describes the real grippers
 
 from __future__ import annotations
 
-from gantry.cell import EMPTY, OK, STATION_NAMES, CellState, dead_end, judge
+from gantry.cell import EMPTY, OK, STATION_NAMES, CellState, judge, refuse_dead_ends
 from gantry.config import CellConfig
 from gantry.machine import CellNaming
 
@@ -91,10 +91,7 @@ class GantryLabelling:
                 for a in range(self.config.n_actions)
             ]
             if self.deadlock_guard:
-                mask = [
-                    ok and not dead_end(a, location, head, stations, grippers, lay, parts)
-                    for a, ok in enumerate(mask)
-                ]
+                mask = refuse_dead_ends(mask, location, head, stations, grippers, lay, parts)
             self._masks[key] = mask
         return mask
 

@@ -82,37 +82,32 @@ def from_ltl(
         )
     live = set().union(*table)
     alive = {q for q in reachable if q in live or nx.descendants(graph, q) & live}
-    names: dict[Hashable, str] = {}
+    # 𝓕 lies among the reachable states, so the initial state can still reach it
+    assert automaton.initial in alive
     order = [automaton.initial, *sorted(alive - {automaton.initial}, key=repr)]
-    for q in order:
-        if q in alive:
-            names[q] = f"q{len(names)}"
+    names = {q: f"q{i}" for i, q in enumerate(order)}
+    rewards = {names[q]: progress_reward if priority[q] % 2 == 0 else 0.0 for q in order}
     dead = "violated" if violation == "restart" else "rejected"
-    states = [*dict.fromkeys(names.values())]
+    rewards[dead] = violation_reward
     grouped: dict[tuple[str, str], list[frozenset[str]]] = {}
     for q, letter, r in automaton.edges():
-        if q not in reachable or names.get(q) == dead or q not in names:
-            continue
-        target = names.get(r, dead)
-        grouped.setdefault((names[q], target), []).append(letter)  # type: ignore[arg-type]
-    if any(t == dead for _, t in grouped) and dead not in states:
-        states.append(dead)
-    transitions = []
-    for (source, target), letters in grouped.items():
-        if target == dead:
-            reward = violation_reward
-        else:
-            entered = [r for r in alive if names[r] == target]
-            reward = progress_reward if priority[entered[0]] % 2 == 0 else 0.0
-        transitions.append(Transition(source, target, _guard(letters, atoms), reward))
+        if q in names:
+            key = (names[q], names.get(r, dead))
+            grouped.setdefault(key, []).append(letter)  # type: ignore[arg-type]
+    transitions = [
+        Transition(source, target, _guard(letters, atoms), rewards[target])
+        for (source, target), letters in grouped.items()
+    ]
+    states = list(names.values())
     terminal: list[str] = []
-    if dead in states:
-        if violation == "restart" and names[automaton.initial] != dead:
+    if any(target == dead for _, target in grouped):
+        states.append(dead)
+        if violation == "restart":
             terminal.append(dead)
             transitions.append(Transition(dead, names[automaton.initial], sympy.true, 0.0, True))
         else:
             transitions.append(Transition(dead, dead, sympy.true, 0.0))
-    accepting = [{names[q] for q in s} for s in table if all(q in names for q in s)]
+    accepting = [{names[q] for q in s} for s in table]
     return RewardMachine(
         states=states,
         propositions=atoms,
