@@ -94,9 +94,12 @@ def from_ltl(
         if q in names:
             key = (names[q], names.get(r, dead))
             grouped.setdefault(key, []).append(letter)  # type: ignore[arg-type]
+    # the parity automaton's edges come in hash order: sort, so a formula always gives
+    # the same file
+    index = {name: i for i, name in enumerate([*names.values(), dead])}
     transitions = [
-        Transition(source, target, _guard(letters, atoms), rewards[target])
-        for (source, target), letters in grouped.items()
+        Transition(source, target, _guard(grouped[source, target], atoms), rewards[target])
+        for source, target in sorted(grouped, key=lambda k: (index[k[0]], index[k[1]]))
     ]
     states = list(names.values())
     terminal: list[str] = []
@@ -124,7 +127,7 @@ def _guard(letters: Sequence[frozenset[str]], atoms: Sequence[str]) -> sympy.Bas
     symbols = [sympy.Symbol(a) for a in atoms]
     if len(letters) == 2 ** len(atoms):
         return sympy.true
-    minterms = [[int(a in letter) for a in atoms] for letter in letters]
+    minterms = sorted([int(a in letter) for a in atoms] for letter in letters)
     return SOPform(symbols, minterms)
 
 

@@ -75,3 +75,25 @@ def test_rm_from_ltl_writes_a_machine_rm_check_reads(
     assert "exists (pass --force" in capsys.readouterr().err
     assert main(["G (a", "-o", str(tmp_path / "bad.rm")]) == 2
     assert "error: formula: column 5: the formula ends too early" in capsys.readouterr().err
+
+
+def test_a_formula_always_gives_the_same_file() -> None:
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "from rewardmachines import from_ltl, to_dsl; "
+        "print(to_dsl(from_ltl('G F (a & F (b & F (c & F d))) & G !n')))"
+    )
+    texts = {
+        subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, "PYTHONHASHSEED": seed},
+        ).stdout
+        for seed in ("1", "2", "3")
+    }
+    assert len(texts) == 1
