@@ -19,7 +19,7 @@ from __future__ import annotations
 import functools
 import itertools
 import re
-from collections.abc import Callable, Collection, Hashable, Iterable
+from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass
 from typing import Final, Literal
 
@@ -333,16 +333,11 @@ class _Evaluator:
         n = len(self.letters)
         v = [not least] * n
         for _ in range(n + 1):
-            new = [step(i, v) for i in reversed(range(n))][::-1]
+            new = [step(i, v) for i in range(n)]
             if new == v:
                 break
             v = new
         return v
-
-
-def atoms_of(formulas: Collection[LTL]) -> frozenset[str]:
-    """The atoms named anywhere in ``formulas``."""
-    return frozenset().union(*(f.atoms() for f in formulas))
 
 
 # ---------------------------------------------------------------------- to automata
