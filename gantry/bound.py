@@ -237,10 +237,21 @@ def relaxed_bound(
     configuration of one cell shares one computation. ``max_states`` guards only the
     computation: a bound once found (under any limit) is the cell's, so that
     ``gantry-sim --bound-limit`` also serves the optimal cycle the policy plays."""
+    key = solution_key(config, failures=False)
+    bound = _BOUNDS.get(key)
+    if bound is None:
+        bound = _BOUNDS[key] = throughput_bound(key, max_states, report)
+    return bound
+
+
+def solution_key(config: CellConfig, failures: bool) -> CellConfig:
+    """``config`` with ``failures`` and with the fields a bound or optimum does not read
+    (arrivals, episode length, name) set to their defaults: one key per cell for the
+    caches of the solutions."""
     defaults = CellConfig()
-    key = dataclasses.replace(
+    return dataclasses.replace(
         config,
-        failures=False,
+        failures=failures,
         arrival=None,
         interarrival_low=defaults.interarrival_low,
         interarrival_high=defaults.interarrival_high,
@@ -248,10 +259,6 @@ def relaxed_bound(
         episode_length=defaults.episode_length,
         name=defaults.name,
     )
-    bound = _BOUNDS.get(key)
-    if bound is None:
-        bound = _BOUNDS[key] = throughput_bound(key, max_states, report)
-    return bound
 
 
 #: The bounds found so far, per cell (see :func:`relaxed_bound`).

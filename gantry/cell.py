@@ -243,6 +243,7 @@ class GantryCell:
     __slots__ = (
         "_done_at",
         "_fail_at",
+        "_failed_at",
         "_next_event",
         "_proc_time",
         "_queue_types",
@@ -290,6 +291,7 @@ class GantryCell:
         self._done_at = [INF] * m
         self._fail_at = [INF] * m
         self._repair_at = [INF] * m
+        self._failed_at = [INF] * m
         self._proc_time = [0.0] * m
         self._ttf_left = [self._time_to_failure(i) for i in range(m)]
         self.next_arrival = self._interarrival() if c.first_arrival_random else 0.0
@@ -339,6 +341,7 @@ class GantryCell:
                 tuple(self._proc_time),
                 tuple(self._ttf_left),
                 self.next_arrival,
+                tuple(self._failed_at),
             ),
             self._rng.getstate(),
         )
@@ -360,7 +363,9 @@ class GantryCell:
             proc_time,
             ttf_left,
             self.next_arrival,
+            failed_at,
         ) = snapshot.fields  # type: ignore[assignment]
+        self._failed_at = list(failed_at)  # type: ignore[call-overload]
         self._queue_types = deque(queue_types)  # type: ignore[call-overload]
         self.grippers = list(grippers)  # type: ignore[call-overload]
         self.stations = list(stations)  # type: ignore[call-overload]
@@ -389,8 +394,19 @@ class GantryCell:
         self.stations[station] = S_FAILED
         self._done_at[station] = self._fail_at[station] = INF
         self._repair_at[station] = self.time + repair_after
+        self._failed_at[station] = self.time
         self.failure_count += 1
         self._update_next_event()
+
+    def hidden(self, station: int) -> float:
+        """What the observation hides of ``station``: the seconds of processing left
+        while it works, the seconds since it failed while it is failed (else 0)."""
+        status = self.stations[station]
+        if status == S_IN_PROGRESS:
+            return self._done_at[station] - self.time
+        if status == S_FAILED:
+            return self.time - self._failed_at[station]
+        return 0.0
 
     @property
     def truncated(self) -> bool:
@@ -439,6 +455,7 @@ class GantryCell:
                     self.stations[i] = S_FAILED
                     self._done_at[i] = self._fail_at[i] = INF
                     self._repair_at[i] = t + self._repair_time(i)
+                    self._failed_at[i] = t
                     self.failure_count += 1
                     failed = 1 << i
                     break

@@ -96,6 +96,12 @@ def eval_parser() -> argparse.ArgumentParser:
     parser.add_argument("dir")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--hours", type=float, default=10.0)
+    parser.add_argument(
+        "--full-information",
+        action="store_true",
+        help="also play the full-information optimum (it sees the hidden state: an upper "
+        "bound, not a rule; solved in a minute or two the first time, then cached)",
+    )
     return parser
 
 

@@ -556,15 +556,20 @@ def evaluate(
     long_hours: float = 10.0,
     agent: LearnedPolicy | None = None,
     show_progress: bool = False,
+    full_information: bool = False,
 ) -> dict[str, Any]:
     """The agent (default: the run's, loaded from ``out``) and the baselines on the same
-    validation episodes and long runs (with a progress bar on a terminal if asked)."""
+    validation episodes and long runs (with a progress bar on a terminal if asked);
+    ``full_information``: the full-information optimum's policy beside them (it sees the
+    hidden state) and its gain among the bounds."""
     agent = agent or LearnedPolicy(out)
     cell = agent.cell
     policies: dict[str, EvalPolicy] = {"agent": agent}
     if agent.guard_after:  # the model on its own, beside the guarded one
         policies[UNGUARDED] = LearnedPolicy(out, guard=False)
     policies.update({name: Baseline(name, cell) for name in baselines_for(cell)})
+    if full_information:
+        policies["full-information"] = Baseline("full-information", cell)
     # simulated hours: the validation episodes, the two long runs, the cycle, the scenarios
     total = len(policies) * (episodes / 3 + 2 * long_hours) + 3 + 3
     progress = Progress(
@@ -587,12 +592,12 @@ def evaluate(
             validation[name].append(play(policy, config, seed, env))
             progress.update(1 / 3)
     results["episodes"] = {name: summary(r) for name, r in validation.items()}
-    results["bound"] = bounds_of(cell, "optimal-cycle" in policies)
+    results["bound"] = bounds_of(cell, "optimal-cycle" in policies, full_information)
     results["bound"]["shares"] = {
         name: e["throughput_mean"] / results["bound"]["best"]
         for name, e in results["episodes"].items()
     }
-    against = tuple(n for n in ("greedy", "optimal-cycle") if n in policies)
+    against = tuple(n for n in ("greedy", "optimal-cycle", "full-information") if n in policies)
     paired_all = compare(validation, against=against)
     results["paired"] = paired_all["agent"]
     if UNGUARDED in policies:
@@ -648,10 +653,11 @@ def evaluate(
     return results
 
 
-def bounds_of(cell: CellConfig, exact: bool) -> dict[str, Any]:
+def bounds_of(cell: CellConfig, exact: bool, full_information: bool = False) -> dict[str, Any]:
     """The cell's bounds for evaluation.json: the capacity bound with and without its
     failures, the exact bound without failures where ``exact`` (it is cached by the
-    optimal-cycle baseline), and the best (least) for the cell as it runs."""
+    optimal-cycle baseline), the full-information optimum where ``full_information``
+    (cached by its baseline), and the best (least) for the cell as it runs."""
     from gantry.bound import capacity_bound, relaxed_bound
 
     found: dict[str, Any] = {}
@@ -663,6 +669,11 @@ def bounds_of(cell: CellConfig, exact: bool) -> dict[str, Any]:
         # failures only take work away (a station down, its part lost): it bounds them too
         found["exact_without_failures"] = relaxed_bound(cell).parts_per_hour
         best = min(best, found["exact_without_failures"])
+    if full_information:
+        from gantry.optimum import full_information_optimum
+
+        found["full_information"] = full_information_optimum(cell).upper
+        best = min(best, found["full_information"])
     found["best"] = best
     return found
 
@@ -760,7 +771,18 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     except UNREADABLE as error:
         print(f"error: {out}: cannot load the trained run: {error}", file=sys.stderr)
         return 2
-    results = evaluate(out, args.episodes, args.hours, agent, show_progress=True)
+    if args.full_information:
+        from gantry.bound import BoundUnavailable
+        from gantry.optimum import full_information_optimum, report_to_stderr
+
+        try:
+            full_information_optimum(agent.cell, report=report_to_stderr)
+        except BoundUnavailable as error:
+            print(f"error: --full-information: {error}", file=sys.stderr)
+            return 2
+    results = evaluate(
+        out, args.episodes, args.hours, agent, True, full_information=args.full_information
+    )
     with contextlib.suppress(OSError, ValueError):
         results["selection"] = json.loads((out / "selection.json").read_text())
     (out / "evaluation.json").write_text(json.dumps(results, indent=2))
@@ -806,6 +828,8 @@ def report_text(out: Path, results: dict[str, Any]) -> str:
         what = f"capacity bound {b['capacity']['parts_per_hour']:.2f} ({b['capacity']['binding']})"
         if exact is not None:
             what += f", exact bound without failures {exact:.2f}"
+        if "full_information" in b:
+            what += f", full-information optimum {b['full_information']:.2f}"
         shares = ", ".join(f"{name} {100 * v:.1f} %" for name, v in b["shares"].items())
         lines.append(f"  best bound {b['best']:.2f} parts/h ({what}); share of it: {shares}")
     guard = results.get("livelock_guard")

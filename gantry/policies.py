@@ -4,7 +4,9 @@ A policy maps the simulator (its state and the action mask) to an action:
 ``policy(cell) -> action``. ``random`` picks any action; ``masked-random`` any action
 that is not an error; ``greedy`` follows a dispatching rule; ``thesis`` is a scripted
 version of the learned policy the thesis describes in 9.3.1; ``optimal-cycle`` plays
-the cycle of the throughput bound.
+the cycle of the throughput bound; ``full-information`` plays the optimum of the cell
+with failures for a policy that sees the hidden state (:mod:`gantry.optimum`), an upper
+bound on every policy acting on the thesis's observation, not a rule to compare with.
 """
 
 from __future__ import annotations
@@ -324,7 +326,15 @@ POLICIES: dict[str, Callable[[int | None, CellConfig], Policy]] = {
     "greedy": lambda seed, config: GreedyPolicy(),
     "thesis": lambda seed, config: ThesisPolicy(),
     "optimal-cycle": lambda seed, config: OptimalCyclePolicy(config),
+    "full-information": lambda seed, config: _full_information(config),
 }
+
+
+def _full_information(config: CellConfig) -> Policy:
+    # scipy and the solver load only when the policy is asked for
+    from gantry.optimum import FullInformationPolicy
+
+    return FullInformationPolicy(config)
 
 
 def make_policy(name: str, seed: int | None = None, config: CellConfig | None = None) -> Policy:

@@ -63,8 +63,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--bound-limit",
         type=int,
         default=MAX_BOUND_STATES,
-        help="with --bound or --policy optimal-cycle: the most states the bound's graph may "
-        f"have (default {MAX_BOUND_STATES:,})",
+        help="with --bound, --optimum or the policies optimal-cycle and full-information: the "
+        f"most states the bound's graph or the optimum's model may have (default "
+        f"{MAX_BOUND_STATES:,})",
+    )
+    parser.add_argument(
+        "--optimum",
+        action="store_true",
+        help="print the full-information optimum of the cell with its failures and without "
+        "(a minute or two the first time, then cached; the policy full-information plays it)",
     )
     parser.add_argument(
         "--bound",
@@ -118,6 +125,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 )
                 return 2
             print(f"exact throughput bound without failures: not computed ({error})")
+    if (args.optimum or "full-information" in policies) and not _optimum(
+        config, args.bound_limit, args.optimum
+    ):
+        return 2
     if args.bound and exact is not None:
         print(
             f"throughput bound without failures: {exact.parts_per_hour:.2f} parts/h "
@@ -155,6 +166,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in policies[1:]:
         print(f"{name} against {first}, paired: {paired(results[name], results[first]).text()}")
     return 0
+
+
+def _optimum(config: CellConfig, limit: int, show: bool) -> bool:
+    """Solve (or load) the full-information optimum the policy plays, printing it if
+    ``show``; False (after saying why) where the cell has none."""
+    from gantry.bound import BoundUnavailable
+    from gantry.optimum import full_information_optimum, report_to_stderr
+
+    cases = [config.failures, False] if show and config.failures else [config.failures]
+    for failures in cases:
+        try:
+            o = full_information_optimum(
+                config, failures=failures, max_states=limit, report=report_to_stderr
+            )
+        except BoundUnavailable as error:
+            print(
+                f"error: no full-information optimum for the cell {config.name!r}: {error}",
+                file=sys.stderr,
+            )
+            return False
+        if show:
+            print(
+                f"full-information optimum {'with' if o.failures else 'without'} failures: "
+                f"{o.parts_per_hour:.3f} parts/h (bracket [{o.lower:.3f}, {o.upper:.3f}]; "
+                f"{o.states:,} states, event step {o.event_step:g} s; it sees the hidden "
+                "state: an upper bound on any policy acting on the observation)"
+            )
+    return True
 
 
 def cli() -> None:

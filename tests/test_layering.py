@@ -18,7 +18,7 @@ FORBIDDEN = {
 }
 #: The simulator core: the cell, its files, policies, bound, environment and evaluation
 #: (gantry-sim, which plays the experiments' seed streams of rl.seeds, is experiment code).
-GANTRY_CORE = ("config", "cellfile", "cell", "policies", "bound", "env", "evaluation")
+GANTRY_CORE = ("config", "cellfile", "cell", "policies", "bound", "optimum", "env", "evaluation")
 
 
 def imported_packages(path: Path) -> set[str]:
