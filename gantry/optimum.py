@@ -114,7 +114,7 @@ class _Model:
             if s.failure.repair.kind not in ("exponential", "erlang"):
                 problems.append(f"station {s.name}'s repair is neither exponential nor Erlang")
         if problems:
-            raise BoundUnavailable("the full-information optimum needs " + "; ".join(problems))
+            raise BoundUnavailable("the model does not cover this cell: " + "; ".join(problems))
         self.config, self.lay = config, lay
         times = [
             *config.segment_times,
@@ -130,6 +130,12 @@ class _Model:
         self.step = int(step / self.tick)
         self.event_step = float(step)
         self.held = [len(c) for c in lay.station_contents]
+        # rides in ticks from the segments' (a sum of floats need not be on the grid)
+        seg = [self.ticks(t) for t in config.segment_times]
+        self.ride = [
+            [sum(seg[min(a, b) : max(a, b)]) for b in range(len(lay.positions))]
+            for a in range(len(lay.positions))
+        ]
         self.proc = [self.ticks(s.processing.params[0]) for s in lay.stations]
         self.cap = self.ticks(config.wait_timeout)
         self.error = self.ticks(config.error_time)
@@ -236,7 +242,7 @@ class _Model:
             if error != OK:
                 continue
             if action < moves:
-                d = self.ticks(lay.ride[loc][action])
+                d = self.ride[loc][action]
                 outcomes = [((action, *grippers, *st), p) for st, p in self.after(stations, d)]
                 out.append((action, d * self.dt, 0.0, outcomes))
             elif action < moves + 2 * n:
@@ -455,8 +461,7 @@ def _build(model: _Model, max_states: int, report: Report | None) -> _Arrays:
                     if len(states) >= max_states:
                         raise BoundUnavailable(
                             f"the full-information model has more than {max_states:,} states "
-                            f"({len(first) - 1:,} expanded so far); raise the limit or the "
-                            "event step"
+                            f"({len(first) - 1:,} expanded so far); raise the limit to solve it"
                         )
                     k = index[succ] = len(states)
                     states.append(succ)
@@ -672,21 +677,21 @@ class FullInformationPolicy:
     the best value in the model; where the cell differs from the model (no part waiting
     at the input) that is the best one the cell allows. A state the model never reached
     (a remaining time off its grid) is matched to the nearest one; failing that the
-    decision is greedy's, counted in ``fallbacks``."""
+    decision is ``fallback``'s (the registered policy's: greedy), counted in
+    ``fallbacks``."""
 
     def __init__(
         self,
         config: CellConfig | None = None,
         event_step: float = EVENT_STEP,
         report: Report | None = None,
+        fallback: Callable[[GantryCell], int] | None = None,
     ) -> None:
-        from gantry.policies import GreedyPolicy
-
         config = config or CellConfig()
         self.optimum = full_information_optimum(config, event_step, report=report)
         self.model = _model_of(_key(config, event_step, config.failures))
         self.gain = self.optimum.parts_per_hour / 3600
-        self.greedy = GreedyPolicy()
+        self.fallback = fallback or _first_allowed
         self.fallbacks = 0
         self._known: dict[State, dict[int, float]] = {}
 
@@ -694,7 +699,7 @@ class FullInformationPolicy:
         candidates = self._states(cell)
         if candidates is None:
             self.fallbacks += 1
-            return self.greedy(cell)
+            return self.fallback(cell)
         scores: dict[int, float] = {}
         for state, weight in candidates:
             for a, value in self._values(state).items():
@@ -702,7 +707,7 @@ class FullInformationPolicy:
         allowed = [a for a in scores if (cell.verdict(a)[0] == OK) == (a != cell.location)]
         if not allowed:
             self.fallbacks += 1
-            return self.greedy(cell)
+            return self.fallback(cell)
         return max(allowed, key=lambda a: scores[a])
 
     def _values(self, state: State) -> dict[int, float]:
@@ -773,3 +778,7 @@ def _shifts(reach: int, stations: int) -> list[tuple[int, ...]]:
         itertools.product(range(-reach, reach + 1), repeat=stations),
         key=lambda d: (sum(abs(x) for x in d), d),
     )
+
+
+def _first_allowed(cell: GantryCell) -> int:
+    return next(a for a in range(cell.config.n_actions) if cell.verdict(a)[0] == OK)

@@ -334,7 +334,7 @@ def _full_information(config: CellConfig) -> Policy:
     # scipy and the solver load only when the policy is asked for
     from gantry.optimum import FullInformationPolicy
 
-    return FullInformationPolicy(config)
+    return FullInformationPolicy(config, fallback=GreedyPolicy())
 
 
 def make_policy(name: str, seed: int | None = None, config: CellConfig | None = None) -> Policy:

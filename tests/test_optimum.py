@@ -27,7 +27,7 @@ failures = {failures}
 
 [rail]
 positions = ["IN", "A", "OUT"]
-ride_times = [1.0, {ride}]
+ride_times = [{first}, {ride}]
 input = "IN"
 output = "OUT"
 
@@ -58,6 +58,7 @@ def small_text(
     mtbf: float = 15.0,
     k: int = 2,
     ride: float = 1.0,
+    first: float = 1.0,
 ) -> str:
     """A cell file of one station between the conveyors (small enough to solve by LP)."""
     times = "[1.0]" if grippers == 1 else "[1.0, 2.0]"
@@ -70,6 +71,7 @@ def small_text(
         mtbf=mtbf,
         k=k,
         ride=ride,
+        first=first,
     )
 
 
@@ -108,8 +110,16 @@ def linear_program_gain(config: CellConfig, event_step: float = 1.0) -> float:
         small(mtbf=6.0, k=1),
         small(processing=5.0, ride=2.0, k=3),
         small(failures=False, grippers=2),
+        small(first=0.1, ride=0.2),  # the ride IN-OUT, 0.1 + 0.2, is no float on the grid
     ],
-    ids=["one-gripper", "two-grippers", "exponential-repair", "erlang-3", "no-failures"],
+    ids=[
+        "one-gripper",
+        "two-grippers",
+        "exponential-repair",
+        "erlang-3",
+        "no-failures",
+        "rides-summed",
+    ],
 )
 def test_the_gain_is_the_linear_programs(config: CellConfig) -> None:
     found = optimum.full_information_optimum(config, tolerance=1e-6, cache=False)
