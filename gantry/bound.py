@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -66,6 +67,13 @@ def _tick(config: CellConfig) -> Fraction:
 #: ``report(stage, count)``: the bound's search telling how far it got ("states"
 #: expanded so far, every 20,000; then each "iteration" of the policy iteration).
 Report = Callable[[str, int], None]
+
+
+def report_to_stderr(stage: str, count: int) -> None:
+    """A :data:`Report` that says on standard error how far the search got (it takes a
+    minute or more on the larger cells)."""
+    what = f"{count:,} states expanded" if stage == "states" else f"iteration {count}"
+    print(f"throughput bound: {what}", file=sys.stderr, flush=True)
 
 
 def throughput_bound(

@@ -37,6 +37,8 @@ from gantry.evaluation import (
 )
 from gantry.labelling import GantryLabelling
 from gantry.machine import CellNaming, machine_for, state_features
+from gantry.policies import BASELINES as POLICY_SPECS
+from gantry.policies import evaluated_baselines, paired_baselines
 from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
 from gantry.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
@@ -534,20 +536,13 @@ class LearnedPolicy:
 #: The run's model without its livelock guard, evaluated beside the guarded agent.
 UNGUARDED = "agent, unguarded"
 #: The baselines every evaluation plays on the same episodes as the agent, where the cell
-#: has them (``thesis`` needs the thesis's layout, ``optimal-cycle`` a computable bound).
-BASELINES = ("greedy", "optimal-cycle", "thesis")
+#: has them (:data:`gantry.policies.BASELINES`, those marked ``evaluated``).
+BASELINES = tuple(name for name, spec in POLICY_SPECS.items() if spec.evaluated)
 
 
 def baselines_for(cell: CellConfig) -> tuple[str, ...]:
     """The baselines that exist for ``cell``."""
-    from gantry.policies import has_optimal_cycle
-
-    names = ["greedy"]
-    if has_optimal_cycle(cell):
-        names.append("optimal-cycle")
-    if cell.layout.is_thesis_shaped:
-        names.append("thesis")
-    return tuple(names)
+    return evaluated_baselines(cell)
 
 
 def evaluate(
@@ -597,7 +592,7 @@ def evaluate(
         name: e["throughput_mean"] / results["bound"]["best"]
         for name, e in results["episodes"].items()
     }
-    against = tuple(n for n in ("greedy", "optimal-cycle", "full-information") if n in policies)
+    against = paired_baselines(policies)
     paired_all = compare(validation, against=against)
     results["paired"] = paired_all["agent"]
     if UNGUARDED in policies:

@@ -12,7 +12,8 @@ bound on every policy acting on the thesis's observation, not a rule to compare 
 from __future__ import annotations
 
 import random
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass
 
 from gantry.cell import (
     EMPTY,
@@ -320,14 +321,34 @@ class OptimalCyclePolicy:
         return self.greedy(cell)
 
 
-POLICIES: dict[str, Callable[[int | None, CellConfig], Policy]] = {
-    "random": lambda seed, config: RandomPolicy(seed),
-    "masked-random": lambda seed, config: MaskedRandomPolicy(seed),
-    "greedy": lambda seed, config: GreedyPolicy(),
-    "thesis": lambda seed, config: ThesisPolicy(),
-    "optimal-cycle": lambda seed, config: OptimalCyclePolicy(config),
-    "full-information": lambda seed, config: _full_information(config),
-}
+@dataclass(frozen=True)
+class BaselineSpec:
+    """A baseline policy and all the commands need to know of it: adding a baseline is
+    one entry of :data:`BASELINES`."""
+
+    #: a fresh policy for (seed, cell)
+    make: Callable[[int | None, CellConfig], Policy]
+    #: whether a cell has it (None: every cell)
+    exists: Callable[[CellConfig], bool] | None = None
+    #: every ``gantry-eval`` plays it beside the agent, where the cell has it
+    evaluated: bool = False
+    #: evaluations pair the agent against it (where it was played)
+    paired: bool = False
+    #: solves what it plays, within a state limit, before it plays (raises
+    #: :class:`gantry.bound.BoundUnavailable` where it cannot)
+    prepare: Callable[[CellConfig, int], object] | None = None
+
+
+def _prepare_cycle(config: CellConfig, limit: int) -> object:
+    from gantry.bound import relaxed_bound, report_to_stderr
+
+    return relaxed_bound(config, limit, report_to_stderr)
+
+
+def _prepare_optimum(config: CellConfig, limit: int) -> object:
+    from gantry.optimum import full_information_optimum, report_to_stderr
+
+    return full_information_optimum(config, max_states=limit, report=report_to_stderr)
 
 
 def _full_information(config: CellConfig) -> Policy:
@@ -335,6 +356,61 @@ def _full_information(config: CellConfig) -> Policy:
     from gantry.optimum import FullInformationPolicy
 
     return FullInformationPolicy(config, fallback=GreedyPolicy())
+
+
+#: Every baseline, in the order evaluations show them.
+BASELINES: dict[str, BaselineSpec] = {
+    "random": BaselineSpec(lambda seed, config: RandomPolicy(seed)),
+    "masked-random": BaselineSpec(lambda seed, config: MaskedRandomPolicy(seed)),
+    "greedy": BaselineSpec(lambda seed, config: GreedyPolicy(), evaluated=True, paired=True),
+    "optimal-cycle": BaselineSpec(
+        lambda seed, config: OptimalCyclePolicy(config),
+        exists=lambda config: has_optimal_cycle(config),
+        evaluated=True,
+        paired=True,
+        prepare=_prepare_cycle,
+    ),
+    "thesis": BaselineSpec(
+        lambda seed, config: ThesisPolicy(),
+        exists=lambda config: config.layout.is_thesis_shaped,
+        evaluated=True,
+    ),
+    "full-information": BaselineSpec(
+        lambda seed, config: _full_information(config), paired=True, prepare=_prepare_optimum
+    ),
+}
+
+
+class _Factories(Mapping[str, Callable[[int | None, CellConfig], Policy]]):
+    """The factories of :data:`BASELINES`, by name (a live view: a baseline added there
+    is here too)."""
+
+    def __getitem__(self, name: str) -> Callable[[int | None, CellConfig], Policy]:
+        return BASELINES[name].make
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(BASELINES)
+
+    def __len__(self) -> int:
+        return len(BASELINES)
+
+
+POLICIES: Mapping[str, Callable[[int | None, CellConfig], Policy]] = _Factories()
+
+
+def evaluated_baselines(config: CellConfig) -> tuple[str, ...]:
+    """The baselines every evaluation of ``config``'s cell plays beside the agent."""
+    return tuple(
+        name
+        for name, spec in BASELINES.items()
+        if spec.evaluated and (spec.exists is None or spec.exists(config))
+    )
+
+
+def paired_baselines(played: Iterable[str]) -> tuple[str, ...]:
+    """Of the policies ``played``, those the agent is paired against, in registry order."""
+    names = set(played)
+    return tuple(name for name, spec in BASELINES.items() if spec.paired and name in names)
 
 
 def make_policy(name: str, seed: int | None = None, config: CellConfig | None = None) -> Policy:

@@ -13,7 +13,7 @@ from gantry.cellfile import load_cell
 from gantry.commands import CELL_HELP
 from gantry.config import CellConfig, ConfigError
 from gantry.evaluation import Baseline, EpisodeResult, paired, play
-from gantry.policies import POLICIES
+from gantry.policies import BASELINES, POLICIES
 from gantry.progress import Progress
 from rl.seeds import Stream, episode_seeds
 
@@ -106,29 +106,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         print(capacity_text(capacity_bound(config)))
     exact = None
-    if args.bound or "optimal-cycle" in policies:
-        from gantry.bound import BoundUnavailable, relaxed_bound
-
-        def report(stage: str, count: int) -> None:
-            # the search takes a minute or more on the larger cells: say it is alive
-            what = f"{count:,} states expanded" if stage == "states" else f"iteration {count}"
-            print(f"throughput bound: {what}", file=sys.stderr, flush=True)
+    if args.bound:
+        from gantry.bound import BoundUnavailable, relaxed_bound, report_to_stderr
 
         try:
-            # the policy then plays this bound's cycle: relaxed_bound keeps it per cell
-            exact = relaxed_bound(config, args.bound_limit, report)
+            exact = relaxed_bound(config, args.bound_limit, report_to_stderr)
         except BoundUnavailable as error:
-            if "optimal-cycle" in policies:
-                print(
-                    f"error: no throughput bound for the cell {config.name!r}: {error}",
-                    file=sys.stderr,
-                )
-                return 2
             print(f"exact throughput bound without failures: not computed ({error})")
-    if (args.optimum or "full-information" in policies) and not _optimum(
-        config, args.bound_limit, args.optimum
-    ):
+    if args.optimum and not _optimum(config, args.bound_limit):
         return 2
+    for name in policies:
+        if not _prepare(name, config, args.bound_limit):
+            return 2
     if args.bound and exact is not None:
         print(
             f"throughput bound without failures: {exact.parts_per_hour:.2f} parts/h "
@@ -168,13 +157,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-def _optimum(config: CellConfig, limit: int, show: bool) -> bool:
-    """Solve (or load) the full-information optimum the policy plays, printing it if
-    ``show``; False (after saying why) where the cell has none."""
+def _prepare(name: str, config: CellConfig, limit: int) -> bool:
+    """Solve what the policy ``name`` plays (its registered ``prepare``) within ``limit``
+    states; False (after saying why) where it cannot play the cell."""
+    from gantry.bound import BoundUnavailable
+
+    prepare = BASELINES[name].prepare
+    if prepare is None:
+        return True
+    try:
+        prepare(config, limit)
+    except BoundUnavailable as error:
+        print(
+            f"error: the policy {name} cannot play the cell {config.name!r}: {error}",
+            file=sys.stderr,
+        )
+        return False
+    return True
+
+
+def _optimum(config: CellConfig, limit: int) -> bool:
+    """Print the full-information optimum with the cell's failures and without; False
+    (after saying why) where the cell has none."""
     from gantry.bound import BoundUnavailable
     from gantry.optimum import full_information_optimum, report_to_stderr
 
-    cases = [config.failures, False] if show and config.failures else [config.failures]
+    cases = [True, False] if config.failures else [False]
     for failures in cases:
         try:
             o = full_information_optimum(
@@ -186,13 +194,12 @@ def _optimum(config: CellConfig, limit: int, show: bool) -> bool:
                 file=sys.stderr,
             )
             return False
-        if show:
-            print(
-                f"full-information optimum {'with' if o.failures else 'without'} failures: "
-                f"{o.parts_per_hour:.3f} parts/h (bracket [{o.lower:.3f}, {o.upper:.3f}]; "
-                f"{o.states:,} states, event step {o.event_step:g} s; it sees the hidden "
-                "state: an upper bound on any policy acting on the observation)"
-            )
+        print(
+            f"full-information optimum {'with' if o.failures else 'without'} failures: "
+            f"{o.parts_per_hour:.3f} parts/h (bracket [{o.lower:.3f}, {o.upper:.3f}]; "
+            f"{o.states:,} states, event step {o.event_step:g} s; it sees the hidden "
+            "state: an upper bound on any policy acting on the observation)"
+        )
     return True
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rl.dqn import Trainer
+from rl.tabular import q_step
 from rl.wrapper import Experience, RewardMachineEnv
 
 
@@ -52,12 +53,11 @@ class QTable:
 
 
 def q_update(table: QTable, e: Experience, config: QLearningConfig) -> None:
-    target = e.reward
+    discount = config.gamma**e.duration if config.time_discount else config.gamma
+    future = None
     if not e.terminal:
-        discount = config.gamma**e.duration if config.time_discount else config.gamma
-        target += discount * float(np.max(table.row(e.next_observation, e.next_machine)))
-    row = table.row(e.observation, e.machine)
-    row[e.action] += config.alpha * (target - row[e.action])
+        future = float(np.max(table.row(e.next_observation, e.next_machine)))
+    q_step(table.row(e.observation, e.machine), e.action, e.reward, future, discount, config.alpha)
 
 
 def train_q_learning(
@@ -178,12 +178,9 @@ class TabularTrainer(Trainer):
         else:
             rows = self.experience_rows(info, cut)
         for x, a, r, nx, terminal, d in zip(*rows, strict=True):
-            target = float(r)
-            if not terminal:
-                discount = c.gamma ** float(d) if c.time_discount else c.gamma
-                target += discount * float(self._row(nx).max())
-            row = self._row(x)
-            row[a] += c.alpha * (target - row[a])
+            discount = c.gamma ** float(d) if c.time_discount else c.gamma
+            future = None if terminal else float(self._row(nx).max())
+            q_step(self._row(x), int(a), float(r), future, discount, c.alpha)
         self.updates += len(rows[1])
         return len(rows[1])
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rl.shaping import potentials
+from rl.tabular import q_step
 from rl.wrapper import Experience, RewardMachineEnv
 
 LEARNERS = ("ql", "ql-rs", "crm", "crm-rs", "hrm", "hrm-rs")
@@ -175,13 +176,13 @@ class _QLearning(_Base):
     def update(self, e: Experience) -> None:
         table = self.result.table
         reward = self.shape(e.reward, e.machine, e.next_machine)
-        target = reward
+        future = None
         if not e.terminal:
-            target += self.c.gamma * max(
+            future = max(
                 self.row(table, (e.next_observation.tobytes(), e.next_machine), self.n_actions)
             )
         values = self.row(table, (e.observation.tobytes(), e.machine), self.n_actions)
-        values[e.action] += self.c.lr * (target - values[e.action])
+        q_step(values, e.action, reward, future, self.c.gamma, self.c.lr)
 
     def play(self, budget: int) -> int:
         env, table = self.env, self.result.table

@@ -92,3 +92,27 @@ def test_gantry_sim_rejects_bad_options() -> None:
     )
     assert result.returncode == 2 and "--episodes must be at least 1" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_a_baseline_is_one_registration(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """One entry in BASELINES: gantry-sim plays it, every evaluation plays it beside the
+    agent and pairs the agent against it."""
+    from gantry import policies
+    from gantry.experiments import baselines_for
+    from gantry.sim import main as sim_main
+
+    def first_allowed(seed: int | None, config: CellConfig) -> policies.Policy:
+        return lambda cell: cell.action_mask().index(True)
+
+    spec = policies.BaselineSpec(first_allowed, evaluated=True, paired=True)
+    monkeypatch.setitem(policies.BASELINES, "first-allowed", spec)
+    assert "first-allowed" in policies.POLICIES
+    assert "first-allowed" in baselines_for(CellConfig())
+    assert policies.paired_baselines(["first-allowed", "thesis", "greedy"]) == (
+        "greedy",
+        "first-allowed",
+    )
+    assert sim_main(["--policy", "first-allowed", "--episodes", "1"]) == 0
+    assert "policy first-allowed: 1 episode(s)" in capsys.readouterr().out
