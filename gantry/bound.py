@@ -76,6 +76,114 @@ def report_to_stderr(stage: str, count: int) -> None:
     print(f"throughput bound: {what}", file=sys.stderr, flush=True)
 
 
+class _Relaxed:
+    """The relaxed cell of :func:`throughput_bound` as a graph: its states' edges."""
+
+    def __init__(self, c: CellConfig) -> None:
+        lay = c.layout
+        self.lay, self.tick = lay, _tick(c)
+        self.seg = [self.ticks(t) for t in c.segment_times]
+        self.load = [self.ticks(t) for t in c.load_times]
+        self.unload = [self.ticks(t) for t in c.unload_times]
+        self.proc = [self.ticks(s.processing.params[0]) for s in lay.stations]
+        self.err = self.ticks(c.error_time)
+        self.n = c.grippers
+        # parts a station may hold
+        self.held = [len(contents) for contents in lay.station_contents]
+        # Station encoding: EMPTY_STATION; COMPLETED - k (holding its k-th possible part);
+        # or ticks_left * held + k while processing it.
+
+    def ticks(self, seconds: float) -> int:
+        value = Fraction(str(seconds)) / self.tick
+        assert value.denominator == 1
+        return int(value)
+
+    def ride(self, a: int, b: int) -> int:
+        return sum(self.seg[min(a, b) : max(a, b)])
+
+    def advance(self, stations: tuple[int, ...], d: int) -> list[int]:
+        result = []
+        for i, s in enumerate(stations):
+            if s > 0:
+                left, k = divmod(s, self.held[i])
+                s = COMPLETED - k if left <= d else (left - d) * self.held[i] + k
+            result.append(s)
+        return result
+
+    def start(self) -> State:
+        return (self.lay.input, *([0] * self.n), *([EMPTY_STATION] * len(self.lay.stations)))
+
+    def successors(self, state: State) -> list[tuple[State, int, int, str]]:
+        lay, n, advance = self.lay, self.n, self.advance
+        loc, grippers, stations = state[0], list(state[1 : 1 + n]), state[1 + n :]
+        result: list[tuple[State, int, int, str]] = []
+        here = lay.station_at[loc]
+
+        def add(
+            name: str,
+            d: int,
+            new_loc: int,
+            new_grippers: list[int],
+            new_st: list[int],
+            delivered: int,
+        ) -> None:
+            result.append(((new_loc, *new_grippers, *new_st), d, delivered, name))
+
+        for target in range(len(lay.positions)):
+            if target != loc:
+                d = self.ride(loc, target)
+                add(f"move {lay.positions[target]}", d, target, grippers, advance(stations, d), 0)
+        for g in range(n):
+            self._handle(g, loc, here, grippers, stations, add)
+        busy = [s // self.held[i] for i, s in enumerate(stations) if s > 0]
+        if busy:
+            d = min(busy)
+            add("wait", d, loc, grippers, advance(stations, d), 0)
+        add("idle (error)", self.err, loc, grippers, advance(stations, self.err), 0)
+        return result
+
+    def _handle(
+        self,
+        g: int,
+        loc: int,
+        here: int,
+        grippers: list[int],
+        stations: tuple[int, ...],
+        add: Callable[[str, int, int, list[int], list[int], int], None],
+    ) -> None:
+        """The loads and unloads of gripper ``g``."""
+        lay, advance = self.lay, self.advance
+        load, unload = self.load, self.unload
+        content = grippers[g]
+        if content == 0:
+            if loc == lay.input:
+                for start in lay.start_content:  # the relaxation: any product
+                    new = list(grippers)
+                    new[g] = start
+                    add(f"load gripper {g + 1}", load[g], loc, new, advance(stations, load[g]), 0)
+            elif here >= 0 and stations[here] <= COMPLETED:
+                st = advance(stations, load[g])
+                new = list(grippers)
+                new[g] = lay.station_contents[here][COMPLETED - stations[here]]
+                st[here] = EMPTY_STATION
+                add(f"load gripper {g + 1}", load[g], loc, new, st, 0)
+        elif loc == lay.output and lay.finished[content]:
+            new = list(grippers)
+            new[g] = 0
+            add(f"unload gripper {g + 1}", unload[g], loc, new, advance(stations, unload[g]), 1)
+        elif (
+            here >= 0
+            and stations[here] == EMPTY_STATION
+            and lay.next_stage[content] == lay.station_stage[here]
+        ):
+            new = list(grippers)
+            new[g] = 0
+            st = advance(stations, unload[g])
+            k = lay.station_contents[here].index(lay.processed[content])
+            st[here] = self.proc[here] * self.held[here] + k
+            add(f"unload gripper {g + 1}", unload[g], loc, new, st, 0)
+
+
 def throughput_bound(
     config: CellConfig | None = None,
     max_states: int = MAX_BOUND_STATES,
@@ -96,108 +204,10 @@ def throughput_bound(
             f"the bound needs constant processing times; station(s) {', '.join(random_stations)} "
             "have random ones"
         )
-    tick = _tick(c)
-
-    def ticks(seconds: float) -> int:
-        value = Fraction(str(seconds)) / tick
-        assert value.denominator == 1
-        return int(value)
-
-    seg = [ticks(t) for t in c.segment_times]
-    load = [ticks(t) for t in c.load_times]
-    unload = [ticks(t) for t in c.unload_times]
-    proc = [ticks(s.processing.params[0]) for s in lay.stations]
-    err = ticks(c.error_time)
-    n = c.grippers
-    positions = len(lay.positions)
-    held = [len(contents) for contents in lay.station_contents]  # parts a station may hold
-    station_at, stage_of = lay.station_at, lay.station_stage
-    source, sink = lay.input, lay.output
-    # Station encoding: EMPTY_STATION; COMPLETED - k (holding its k-th possible part);
-    # or ticks_left * held + k while processing it.
-
-    def ride(a: int, b: int) -> int:
-        return sum(seg[min(a, b) : max(a, b)])
-
-    def advance(stations: tuple[int, ...], d: int) -> list[int]:
-        result = []
-        for i, s in enumerate(stations):
-            if s > 0:
-                left, k = divmod(s, held[i])
-                s = COMPLETED - k if left <= d else (left - d) * held[i] + k
-            result.append(s)
-        return result
-
-    def successors(state: State) -> list[tuple[State, int, int, str]]:
-        loc, grippers, stations = state[0], list(state[1 : 1 + n]), state[1 + n :]
-        result: list[tuple[State, int, int, str]] = []
-        here = station_at[loc]
-
-        def add(
-            name: str,
-            d: int,
-            new_loc: int,
-            new_grippers: list[int],
-            new_st: list[int],
-            delivered: int,
-        ) -> None:
-            result.append(((new_loc, *new_grippers, *new_st), d, delivered, name))
-
-        for target in range(positions):
-            if target != loc:
-                d = ride(loc, target)
-                add(
-                    f"move {lay.positions[target]}",
-                    d,
-                    target,
-                    grippers,
-                    advance(stations, d),
-                    0,
-                )
-        for g in range(n):
-            content = grippers[g]
-            if content == 0:
-                if loc == source:
-                    for start in lay.start_content:  # the relaxation: any product
-                        new = list(grippers)
-                        new[g] = start
-                        add(
-                            f"load gripper {g + 1}",
-                            load[g],
-                            loc,
-                            new,
-                            advance(stations, load[g]),
-                            0,
-                        )
-                elif here >= 0 and stations[here] <= COMPLETED:
-                    st = advance(stations, load[g])
-                    new = list(grippers)
-                    new[g] = lay.station_contents[here][COMPLETED - stations[here]]
-                    st[here] = EMPTY_STATION
-                    add(f"load gripper {g + 1}", load[g], loc, new, st, 0)
-            elif loc == sink and lay.finished[content]:
-                new = list(grippers)
-                new[g] = 0
-                add(f"unload gripper {g + 1}", unload[g], loc, new, advance(stations, unload[g]), 1)
-            elif (
-                here >= 0
-                and stations[here] == EMPTY_STATION
-                and lay.next_stage[content] == stage_of[here]
-            ):
-                new = list(grippers)
-                new[g] = 0
-                st = advance(stations, unload[g])
-                k = lay.station_contents[here].index(lay.processed[content])
-                st[here] = proc[here] * held[here] + k
-                add(f"unload gripper {g + 1}", unload[g], loc, new, st, 0)
-        busy = [s // held[i] for i, s in enumerate(stations) if s > 0]
-        if busy:
-            d = min(busy)
-            add("wait", d, loc, grippers, advance(stations, d), 0)
-        add("idle (error)", err, loc, grippers, advance(stations, err), 0)
-        return result
-
-    start: State = (source, *([0] * n), *([EMPTY_STATION] * len(lay.stations)))
+    graph = _Relaxed(c)
+    tick = graph.tick
+    successors = graph.successors
+    start = graph.start()
     index: dict[State, int] = {start: 0}
     nodes: list[State] = [start]
     out: list[list[tuple[int, int, int, str]]] = []

@@ -35,7 +35,7 @@ def summarise(episodes: Sequence[EpisodeResult]) -> dict[str, tuple[float, float
     }
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def sim_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gantry-sim",
         description="Run baseline policies on the gantry cell, all on the same episodes.",
@@ -79,6 +79,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="print the cell's capacity bound (any cell, at once) and the exact throughput "
         "bound without failures (where its graph is within --bound-limit)",
     )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = sim_parser()
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
@@ -91,6 +96,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.bound_limit < 1:
         parser.error(f"--bound-limit must be at least 1, not {args.bound_limit}")
     policies: list[str] = args.policy or ["greedy"]
+    config = _config(args, parser)
+    if not _bounds(args, config, policies):
+        return 2
+    _play(args, config, policies)
+    return 0
+
+
+def _config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> CellConfig:
+    """The cell the arguments ask for (a bad cell file is the parser's error)."""
     try:
         if args.cell is not None:
             config = load_cell(args.cell)
@@ -101,6 +115,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             config = dataclasses.replace(config, episode_length=args.hours * 3600.0)
     except ConfigError as error:
         parser.error(f"--cell: {error}" if args.cell is not None else str(error))
+    return config
+
+
+def _bounds(args: argparse.Namespace, config: CellConfig, policies: list[str]) -> bool:
+    """Print the bounds asked for and solve what the policies play; False (after saying
+    why) where a policy cannot play the cell."""
     if args.bound:
         from gantry.bound import capacity_bound, capacity_text
 
@@ -114,16 +134,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         except BoundUnavailable as error:
             print(f"exact throughput bound without failures: not computed ({error})")
     if args.optimum and not _optimum(config, args.bound_limit):
-        return 2
+        return False
     for name in policies:
         if not _prepare(name, config, args.bound_limit):
-            return 2
+            return False
     if args.bound and exact is not None:
         print(
             f"throughput bound without failures: {exact.parts_per_hour:.2f} parts/h "
             f"({exact.cycle_deliveries} parts per {exact.cycle_seconds:.3f} s cycle of "
             f"{len(exact.cycle)} actions; {exact.states} states searched)"
         )
+    return True
+
+
+def _play(args: argparse.Namespace, config: CellConfig, policies: list[str]) -> None:
+    """Play every policy on the same episodes; print each summary and the pairs."""
     if args.seed is not None:
         seeds = [args.seed + i for i in range(args.episodes)]
         where = f"seeds {args.seed}..{args.seed + args.episodes - 1}"
@@ -154,7 +179,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     first = policies[0]
     for name in policies[1:]:
         print(f"{name} against {first}, paired: {paired(results[name], results[first]).text()}")
-    return 0
 
 
 def _prepare(name: str, config: CellConfig, limit: int) -> bool:
