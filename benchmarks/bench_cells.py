@@ -20,13 +20,13 @@ import random
 import time
 from typing import Any
 
-from gantry.bound import BoundUnavailable, throughput_bound
-from gantry.cell import GantryCell
-from gantry.cellfile import load_cell, shipped_cells
-from gantry.config import CellConfig, Distribution, Failure, Stage, Station
-from gantry.experiments import make_env
-from gantry.machine import cell_machine
-from gantry.presets import AUTO_EXPERIENCES, MAX_EXPERIENCES
+from gantry.experiments.presets import AUTO_EXPERIENCES, MAX_EXPERIENCES
+from gantry.experiments.training import make_env
+from gantry.rm.machine import cell_machine
+from gantry.sim.bound import BoundUnavailable, throughput_bound
+from gantry.sim.cell import GantryCell
+from gantry.sim.cellfile import load_cell, shipped_cells
+from gantry.sim.config import CellConfig, Distribution, Failure, Stage, Station
 from rewardmachines import check
 from rl import RewardMachineEnv
 

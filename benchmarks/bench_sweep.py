@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from gantry.sweep import main
+from gantry.experiments.sweep import main
 
 SWEEP = """
 name = "bench"

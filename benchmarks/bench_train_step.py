@@ -13,7 +13,7 @@ import time
 import numpy as np
 import torch
 
-from gantry.experiments import make_env
+from gantry.experiments.training import make_env
 from rl import DQNConfig, Trainer
 from rl.torch_reference import TorchReference
 

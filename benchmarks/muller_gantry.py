@@ -4,7 +4,7 @@ task exactly when its run meets 𝓕?
 The thesis's cell, both reward-machine approaches with the fast preset's parameters,
 several seeds; every ``--every`` episodes of training, the online network's greedy
 policy plays one long episode (``--hours`` of cell time, failures on, the long-run seed
-stream) through the evaluation's code path (gantry.evaluation.play), on the continuing
+stream) through the evaluation's code path (gantry.sim.evaluation.play), on the continuing
 cell with its machine. Each snapshot gives its throughput, paired with the greedy rule's
 on the very same episode, and whether the inf-set of its trace's second half is in 𝓕.
 
@@ -26,9 +26,9 @@ from typing import Any
 
 import gymnasium as gym
 
-from gantry.config import CellConfig
-from gantry.evaluation import Baseline, play
-from gantry.experiments import make_env
+from gantry.experiments.training import make_env
+from gantry.sim.config import CellConfig
+from gantry.sim.evaluation import Baseline, play
 from rl.dqn import FAST, Trainer
 from rl.seeds import episode_seed
 from rl.wrapper import RewardMachineEnv

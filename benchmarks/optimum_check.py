@@ -14,9 +14,9 @@ import argparse
 import dataclasses
 import statistics
 
-from gantry.config import CellConfig, Distribution
-from gantry.evaluation import Baseline, play
-from gantry.optimum import full_information_optimum, report_to_stderr
+from gantry.sim.config import CellConfig, Distribution
+from gantry.sim.evaluation import Baseline, play
+from gantry.sim.optimum import full_information_optimum, report_to_stderr
 from rl.seeds import episode_seeds
 
 POLICIES = ("full-information", "optimal-cycle", "greedy")

@@ -16,9 +16,9 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from gantry.config import CellConfig
-from gantry.evaluation import play
-from gantry.experiments import TABULAR, LearnedPolicy, run_training
+from gantry.experiments.training import TABULAR, LearnedPolicy, run_training
+from gantry.sim.config import CellConfig
+from gantry.sim.evaluation import play
 from rl.dqn import FAST
 from rl.seeds import episode_seeds
 

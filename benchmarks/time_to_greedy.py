@@ -12,8 +12,8 @@ import statistics
 import sys
 from pathlib import Path
 
-from gantry.cellfile import run_cell
-from gantry.evaluation import Baseline, play
+from gantry.sim.cellfile import run_cell
+from gantry.sim.evaluation import Baseline, play
 from rl.seeds import episode_seeds
 
 

@@ -132,8 +132,8 @@ def demo_cell() -> str | None:
     text = os.environ.get("DEMO_CELL", "")
     if not text:
         return None
-    from gantry.cellfile import load_cell
-    from gantry.config import ConfigError
+    from gantry.sim.cellfile import load_cell
+    from gantry.sim.config import ConfigError
 
     try:
         load_cell(text)
@@ -143,7 +143,7 @@ def demo_cell() -> str | None:
 
 
 def gantry_training(out: Path) -> None:
-    from gantry.experiments import eval_main, train_main
+    from gantry.experiments.training import eval_main, train_main
 
     budget = demo_budget()
     cell = demo_cell()

@@ -7,9 +7,10 @@ other cell is ``gymnasium.make("gantry/Cell-v0", config=load_cell("flow-shop"))`
 
 import gymnasium
 
-from gantry.cell import CellState, GantryCell, Outcome, Snapshot, judge
-from gantry.cellfile import CellFileError, dump_cell, load_cell, shipped_cells
-from gantry.config import (
+from gantry.errors import GantryError
+from gantry.sim.cell import CellState, GantryCell, Outcome, Snapshot, judge
+from gantry.sim.cellfile import CellFileError, dump_cell, load_cell, shipped_cells
+from gantry.sim.config import (
     POSITIONS,
     CellConfig,
     ConfigError,
@@ -20,7 +21,6 @@ from gantry.config import (
     Stage,
     Station,
 )
-from gantry.errors import GantryError
 
 __all__ = [
     "POSITIONS",
@@ -49,4 +49,6 @@ for _id, _config in (
     ("gantry/RunningExample-v0", CellConfig(grippers=1)),
 ):
     if _id not in gymnasium.registry:
-        gymnasium.register(id=_id, entry_point="gantry.env:GantryEnv", kwargs={"config": _config})
+        gymnasium.register(
+            id=_id, entry_point="gantry.sim.env:GantryEnv", kwargs={"config": _config}
+        )

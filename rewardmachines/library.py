@@ -1,5 +1,5 @@
 """The thesis's reward machines, shipped as DSL files. The gantry machine is the one
-``gantry.machine.cell_machine`` generates for the thesis's cell (a test checks that)."""
+``gantry.rm.machine.cell_machine`` generates for the thesis's cell (a test checks that)."""
 
 from __future__ import annotations
 

@@ -14,9 +14,15 @@ import numpy as np
 import pytest
 
 from gantry import CellConfig
-from gantry.cellfile import load_cell
-from gantry.experiments import make_env, selection_text, train_main
-from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
+from gantry.experiments.presets import (
+    auto_budget,
+    auto_config,
+    check_preset,
+    greedy_guide,
+    greedy_reference,
+)
+from gantry.experiments.training import make_env, selection_text, train_main
+from gantry.sim.cellfile import load_cell
 from rl import DQNConfig, RewardMachineEnv, Trainer
 from rl.dqn import paired_difference, review_seeds
 from tests.test_rl import read_metrics as records
@@ -208,7 +214,7 @@ def test_paired_difference_against_a_reference() -> None:
 
 
 def test_the_greedy_reference_is_greedy_played_on_the_review_episodes() -> None:
-    from gantry.evaluation import Baseline, play
+    from gantry.sim.evaluation import Baseline, play
 
     cell = CellConfig()
     reference = greedy_reference(cell, 3)
@@ -249,7 +255,7 @@ def test_the_selection_verdict_text() -> None:
 
 
 def test_the_auto_preset_follows_the_rule() -> None:
-    from gantry.presets import actions_per_part
+    from gantry.experiments.presets import actions_per_part
 
     thesis = auto_config("adjusted", CellConfig())
     assert thesis.epsilon_decay_actions == 30_000 and thesis.crm_samples == 1
@@ -381,7 +387,7 @@ def test_a_machine_too_large_is_refused_before_the_run_folder(
 ) -> None:
     import dataclasses
 
-    from gantry.cellfile import dump_cell
+    from gantry.sim.cellfile import dump_cell
 
     large = load_cell("large")
     more = dataclasses.replace(
@@ -409,7 +415,7 @@ def test_ctrl_c_while_the_libraries_load_is_one_line(
     import importlib
     import signal
 
-    from gantry._cli import run_command
+    from gantry.cli.run import run_command
 
     def interrupted(name: str) -> Any:
         raise KeyboardInterrupt
@@ -419,7 +425,7 @@ def test_ctrl_c_while_the_libraries_load_is_one_line(
     monkeypatch.setattr(signal, "signal", lambda *args: None)
     monkeypatch.setattr(importlib, "import_module", interrupted)
     with pytest.raises(SystemExit) as exit_info:
-        run_command("gantry.experiments", "train_main")
+        run_command("gantry.experiments.training", "train_main")
     assert exit_info.value.code == 130
     assert capsys.readouterr().err.strip() == "interrupted"
 
@@ -561,8 +567,8 @@ def test_a_choice_field_refuses_a_value_outside_its_choices(tmp_path: Path) -> N
 
 
 def test_the_livelock_guard_in_use_hands_a_stuck_model_to_greedy(tmp_path: Path) -> None:
-    from gantry.evaluation import play
-    from gantry.experiments import UNGUARDED, LearnedPolicy, evaluate, report_text
+    from gantry.experiments.training import UNGUARDED, LearnedPolicy, evaluate, report_text
+    from gantry.sim.evaluation import play
 
     out = tmp_path / "auto"
     argv = ["--cell", "flow-line", "--preset", "auto", "--actions", "300", "--out", str(out)]
@@ -599,7 +605,7 @@ def test_the_livelock_guard_in_use_hands_a_stuck_model_to_greedy(tmp_path: Path)
 
 
 def test_a_thesis_preset_run_has_neither_guard(tmp_path: Path) -> None:
-    from gantry.experiments import LearnedPolicy
+    from gantry.experiments.training import LearnedPolicy
 
     out = tmp_path / "fast"
     assert train_main(["--preset", "fast", "--episodes", "2", "--out", str(out)]) == 0

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from gantry.compare import main as compare_main
-from gantry.experiments import eval_main, train_main
-from gantry.sim import main as sim_main
+from gantry.cli.sim import main as sim_main
+from gantry.experiments.compare import main as compare_main
+from gantry.experiments.training import eval_main, train_main
 
 
 @pytest.fixture(scope="module")
@@ -254,9 +254,9 @@ def test_gantry_sim(argv: list[str], message: str, capsys: pytest.CaptureFixture
 def test_the_bound_limit_holds_for_the_optimal_cycle_too(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import gantry.bound
+    import gantry.sim.bound
 
-    monkeypatch.setattr(gantry.bound, "_BOUNDS", {})  # as in a fresh process
+    monkeypatch.setattr(gantry.sim.bound, "_BOUNDS", {})  # as in a fresh process
     argv = ["--policy", "optimal-cycle", "--episodes", "1", "--bound-limit", "10"]
     assert sim_main(argv) == 2
     assert "more than 10 states" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""The capacity bound (gantry.bound.capacity_bound): never below what any policy
+"""The capacity bound (gantry.sim.bound.capacity_bound): never below what any policy
 delivers, in every episode where it holds exactly and over long runs where it holds in
 the mean, and never below the exact graph bound where that one is computable."""
 
@@ -11,11 +11,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from gantry.bound import BoundUnavailable, capacity_bound, gantry_seconds, throughput_bound
-from gantry.cell import EMPTY, GantryCell
-from gantry.cellfile import load_cell, shipped_cells
-from gantry.config import CellConfig, Distribution, Failure, Product, Stage, Station
-from gantry.policies import make_policy
+from gantry.sim.bound import BoundUnavailable, capacity_bound, gantry_seconds, throughput_bound
+from gantry.sim.cell import EMPTY, GantryCell
+from gantry.sim.cellfile import load_cell, shipped_cells
+from gantry.sim.config import CellConfig, Distribution, Failure, Product, Stage, Station
+from gantry.sim.policies import make_policy
 
 
 @st.composite

@@ -13,11 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from gantry.config import CellConfig
-from gantry.env import GantryEnv
-from gantry.evaluation import cell_of
-from gantry.labelling import GantryLabelling
-from gantry.policies import make_policy
+from gantry.rm.labelling import GantryLabelling
+from gantry.sim.config import CellConfig
+from gantry.sim.env import GantryEnv
+from gantry.sim.evaluation import cell_of
+from gantry.sim.policies import make_policy
 
 DATA = Path(__file__).parent / "data" / "cell_golden.json"
 POLICY_NAMES = ("random", "masked-random", "greedy", "thesis", "optimal-cycle")

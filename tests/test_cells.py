@@ -10,16 +10,16 @@ from pathlib import Path
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from gantry.bound import BoundUnavailable, throughput_bound
-from gantry.cell import E_WRONG_STAGE, OK, GantryCell
-from gantry.cellfile import CellFileError, dump_cell, load_cell, parse_cell, shipped_cells
-from gantry.config import CellConfig
-from gantry.env import GantryEnv, observation_labels
-from gantry.evaluation import cell_of
-from gantry.labelling import GantryLabelling
-from gantry.machine import MAX_MACHINE_STATES, cell_machine
-from gantry.machine import main as machine_main
-from gantry.policies import make_policy
+from gantry.cli.machine import main as machine_main
+from gantry.rm.labelling import GantryLabelling
+from gantry.rm.machine import MAX_MACHINE_STATES, cell_machine
+from gantry.sim.bound import BoundUnavailable, throughput_bound
+from gantry.sim.cell import E_WRONG_STAGE, OK, GantryCell
+from gantry.sim.cellfile import CellFileError, dump_cell, load_cell, parse_cell, shipped_cells
+from gantry.sim.config import CellConfig
+from gantry.sim.env import GantryEnv, observation_labels
+from gantry.sim.evaluation import cell_of
+from gantry.sim.policies import make_policy
 from rewardmachines import builtin, check, load
 from tests.test_cell_golden import CASES, DATA, digest
 
@@ -278,7 +278,7 @@ def test_a_missing_cell_file_names_the_shipped_ones() -> None:
 
 
 def test_gantry_sim_plays_a_cell_file(capsys: pytest.CaptureFixture[str]) -> None:
-    from gantry.sim import main as sim_main
+    from gantry.cli.sim import main as sim_main
 
     path = shipped_cells()["flow-line"]
     argv = ["--cell", str(path), "--episodes", "2", "--policy", "greedy"]
@@ -292,7 +292,7 @@ def test_gantry_sim_plays_a_cell_file(capsys: pytest.CaptureFixture[str]) -> Non
 def test_gantry_sim_bound_of_a_cell_beyond_the_exact_bound(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    from gantry.sim import main as sim_main
+    from gantry.cli.sim import main as sim_main
 
     assert sim_main(["--cell", "large", "--episodes", "1", "--bound"]) == 0
     out = capsys.readouterr().out

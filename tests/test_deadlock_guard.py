@@ -9,13 +9,13 @@ from pathlib import Path
 
 import pytest
 
-from gantry.cell import EMPTY, OK, S_FAILED, GantryCell, judge
-from gantry.cellfile import load_cell, shipped_cells
-from gantry.config import CellConfig
-from gantry.env import GantryEnv
-from gantry.labelling import GantryLabelling
-from gantry.machine import CellNaming
-from gantry.policies import make_policy
+from gantry.rm.labelling import GantryLabelling
+from gantry.rm.machine import CellNaming
+from gantry.sim.cell import EMPTY, OK, S_FAILED, GantryCell, judge
+from gantry.sim.cellfile import load_cell, shipped_cells
+from gantry.sim.config import CellConfig
+from gantry.sim.env import GantryEnv
+from gantry.sim.policies import make_policy
 
 UNSEEN = sorted(Path(__file__).parent.parent.glob("benchmarks/cells/unseen/*.toml"))
 CELLS = [*sorted(shipped_cells()), *(str(p) for p in UNSEEN)]

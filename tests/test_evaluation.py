@@ -8,10 +8,10 @@ import gymnasium as gym
 import pytest
 
 from gantry import CellConfig
-from gantry.bound import throughput_bound
-from gantry.evaluation import Baseline, EpisodeResult, paired, play, play_all
-from gantry.experiments import make_env
-from gantry.sim import main as sim_main
+from gantry.cli.sim import main as sim_main
+from gantry.experiments.training import make_env
+from gantry.sim.bound import throughput_bound
+from gantry.sim.evaluation import Baseline, EpisodeResult, paired, play, play_all
 from rl.seeds import STREAMS, episode_seed, episode_seeds, stream_of
 
 

@@ -4,9 +4,9 @@ from typing import Any
 
 import pytest
 
-from gantry.compare import exponential_smoothing, triangular
-from gantry.compare import main as compare_main
-from gantry.experiments import eval_main, train_main
+from gantry.experiments.compare import exponential_smoothing, triangular
+from gantry.experiments.compare import main as compare_main
+from gantry.experiments.training import eval_main, train_main
 
 #: every test here trains, runs subprocesses or sweeps: the slow loop (docs/testing.md)
 pytestmark = pytest.mark.slow
@@ -93,7 +93,7 @@ def test_original_approach_is_evaluated_on_the_continuing_cell(tmp_path: Path) -
 
 
 def test_returns_count_actions_between_entries_into_a_machine_state() -> None:
-    from gantry.experiments import _returns
+    from gantry.experiments.training import _returns
 
     # period 6: e a b e e c; "e" is entered at 3 (from b) and 6 (from c), not at the self-loop
     trace = ["e", "a", "b", "e", "e", "c"] * 4
@@ -268,7 +268,7 @@ def test_compare_refuses_broken_metrics(
 
 
 def test_compare_keeps_runs_that_share_a_name(tmp_path: Path) -> None:
-    from gantry.compare import read_runs
+    from gantry.experiments.compare import read_runs
 
     for seed in ("s1", "s2"):
         run = tmp_path / seed / "a1"
@@ -286,7 +286,7 @@ def test_sigterm_stops_training_with_a_checkpoint(tmp_path: Path) -> None:
 
     out = tmp_path / "run"
     program = (
-        "import sys; from gantry.experiments import train_main; "
+        "import sys; from gantry.experiments.training import train_main; "
         f"sys.exit(train_main(['--episodes', '100000', '--out', {str(out)!r}]))"
     )
     process = subprocess.Popen(
@@ -317,7 +317,7 @@ def test_compare_figures_of_a_one_episode_run_have_titles_and_a_visible_axis(
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    import gantry.compare as compare
+    import gantry.experiments.compare as compare
 
     out = tmp_path / "one"
     assert train_main(["--episodes", "1", "--out", str(out)]) == 0
@@ -346,7 +346,7 @@ def test_compare_figures_of_a_one_episode_run_have_titles_and_a_visible_axis(
 def test_a_wall_clock_budget_is_the_runs_total_across_resumes(tmp_path: Path) -> None:
     """--minutes counts the whole run, as --episodes does: a resumed run trains only
     for what its earlier episodes left (their wall_seconds in metrics.jsonl)."""
-    from gantry.experiments import spent_seconds
+    from gantry.experiments.training import spent_seconds
 
     out = tmp_path / "run"
     assert train_main(["--episodes", "3", "--out", str(out)]) == 0
@@ -377,7 +377,7 @@ def test_compare_draws_the_mean_and_band_over_seeds(
 ) -> None:
     import numpy as np
 
-    from gantry.compare import band, groups, read_runs, run_settings, smoothing_alpha
+    from gantry.experiments.compare import band, groups, read_runs, run_settings, smoothing_alpha
 
     dirs = [
         _fake_run(tmp_path / "a0", 0, 100.0),
@@ -398,7 +398,7 @@ def test_compare_draws_the_mean_and_band_over_seeds(
     assert "note: no Q-value figure for a0: its metrics hold no probe states" in printed
     # the smoothing follows a short run: 300 episodes at 100 after a first one at 0
     assert smoothing_alpha(8700) == 0.005 and smoothing_alpha(300) == pytest.approx(1 / 30)
-    from gantry.compare import exponential_smoothing
+    from gantry.experiments.compare import exponential_smoothing
 
     steps = [0.0] + [100.0] * 299
     assert exponential_smoothing(steps, smoothing_alpha(300))[-1] > 99

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from gantry.experiments import run_training, train_main
+from gantry.experiments.training import run_training, train_main
 from rl.checkpoint import load
 from rl.dqn import DQNConfig
 
@@ -62,7 +62,7 @@ if mode == "save":
                 time.sleep(600)
         real(src, dst)
     os.replace = replace
-from gantry.experiments import run_training
+from gantry.experiments.training import run_training
 from rl.dqn import DQNConfig
 out.mkdir()
 (out / "settings.json").write_text(json.dumps(settings))

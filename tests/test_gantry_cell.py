@@ -5,7 +5,7 @@ import statistics
 import pytest
 
 from gantry import CellConfig, ConfigError, GantryCell
-from gantry.cell import (
+from gantry.sim.cell import (
     E_LOAD_FULL,
     E_LOAD_NOTHING,
     E_MOVE_SELF,

@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 
 import gantry  # noqa: F401  (registers the environments)
 from gantry import CellConfig
-from gantry.env import GantryEnv, observation_labels
+from gantry.sim.env import GantryEnv, observation_labels
 
 
 @pytest.mark.parametrize("env_id", ["gantry/Cell-v0", "gantry/RunningExample-v0"])

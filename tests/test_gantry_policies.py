@@ -5,9 +5,9 @@ import sys
 import pytest
 
 from gantry import CellConfig, GantryCell
-from gantry.bound import throughput_bound
-from gantry.policies import make_policy
-from gantry.sim import main, run_episode
+from gantry.cli.sim import main, run_episode
+from gantry.sim.bound import throughput_bound
+from gantry.sim.policies import make_policy
 
 
 @pytest.mark.parametrize("name", ["masked-random", "greedy", "thesis"])
@@ -86,7 +86,7 @@ def test_gantry_sim_cli(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_gantry_sim_rejects_bad_options() -> None:
     result = subprocess.run(
-        [sys.executable, "-m", "gantry.sim_entry", "--episodes", "0"],
+        [sys.executable, "-m", "gantry.cli.sim_entry", "--episodes", "0"],
         capture_output=True,
         text=True,
     )
@@ -99,9 +99,9 @@ def test_a_baseline_is_one_registration(
 ) -> None:
     """One entry in BASELINES: gantry-sim plays it, every evaluation plays it beside the
     agent and pairs the agent against it."""
-    from gantry import policies
-    from gantry.experiments import baselines_for
-    from gantry.sim import main as sim_main
+    from gantry.cli.sim import main as sim_main
+    from gantry.experiments.training import baselines_for
+    from gantry.sim import policies
 
     def first_allowed(seed: int | None, config: CellConfig) -> policies.Policy:
         return lambda cell: cell.action_mask().index(True)

@@ -1,4 +1,4 @@
-"""The full-information optimum (gantry.optimum): the solver against an independent
+"""The full-information optimum (gantry.sim.optimum): the solver against an independent
 linear program on small cells, the thesis's cell without failures against the exact
 bound, the policy in the real simulator against the model's gain, and its errors."""
 
@@ -13,13 +13,13 @@ import pytest
 import scipy.optimize
 import scipy.sparse
 
-from gantry import optimum
-from gantry.bound import BoundUnavailable, relaxed_bound
-from gantry.cell import S_FAILED, S_IN_PROGRESS, GantryCell
-from gantry.cellfile import parse_cell
-from gantry.config import CellConfig, Distribution
-from gantry.evaluation import Baseline, play
-from gantry.policies import make_policy
+from gantry.sim import optimum
+from gantry.sim.bound import BoundUnavailable, relaxed_bound
+from gantry.sim.cell import S_FAILED, S_IN_PROGRESS, GantryCell
+from gantry.sim.cellfile import parse_cell
+from gantry.sim.config import CellConfig, Distribution
+from gantry.sim.evaluation import Baseline, play
+from gantry.sim.policies import make_policy
 
 SMALL = """
 name = "small"
@@ -210,7 +210,7 @@ def test_the_cell_tells_what_the_observation_hides() -> None:
 
 
 def test_gantry_sim_prints_the_optimum(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from gantry.sim import main
+    from gantry.cli.sim import main
 
     path = tmp_path / "small.toml"
     path.write_text(small_text(grippers=2))
@@ -236,7 +236,7 @@ def test_the_policy_is_a_registered_baseline() -> None:
 def test_gantry_eval_plays_it_beside_the_agent(tmp_path: Path) -> None:
     import json
 
-    from gantry.experiments import eval_main, train_main
+    from gantry.experiments.training import eval_main, train_main
 
     path = tmp_path / "small.toml"
     path.write_text(small_text(grippers=2))

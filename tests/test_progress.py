@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from gantry import experiments
-from gantry.experiments import train_main
-from gantry.progress import Progress
+from gantry.experiments import training as experiments
+from gantry.experiments.training import train_main
+from gantry.sim.progress import Progress
 
 
 def test_a_terminal_gets_a_bar_with_rate_and_eta() -> None:

@@ -9,8 +9,8 @@ import torch
 
 import gantry  # noqa: F401
 from gantry import CellConfig
-from gantry.counterfactual import GantryCounterfactuals
-from gantry.labelling import GantryLabelling
+from gantry.rm.counterfactual import GantryCounterfactuals
+from gantry.rm.labelling import GantryLabelling
 from rewardmachines import builtin, parse
 from rl import (
     DQNConfig,

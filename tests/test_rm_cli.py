@@ -170,7 +170,7 @@ def test_render_into_a_missing_folder_names_it(
 def test_a_long_witness_is_cut_in_text_and_whole_in_json(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from gantry.machine import main as machine_main
+    from gantry.cli.machine import main as machine_main
 
     path = tmp_path / "three-products.rm"
     root = Path(__file__).resolve().parents[1]

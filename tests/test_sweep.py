@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from gantry.sweep import SweepError, confidence, load_sweep, main, report
+from gantry.experiments.sweep import SweepError, confidence, load_sweep, main, report
 
 #: every test here trains, runs subprocesses or sweeps: the slow loop (docs/testing.md)
 pytestmark = pytest.mark.slow
@@ -254,7 +254,7 @@ def test_a_stopped_sweep_keeps_its_running_point_unfinished_and_resumes_it(
 
 
 def test_progress_counts_evaluated_failed_and_stopped_points_apart() -> None:
-    from gantry.sweep import _progress
+    from gantry.experiments.sweep import _progress
 
     def result(name: str, status: str, error: str | None = None) -> dict[str, object]:
         return {"name": name, "status": status, "error": error, "seconds": 60.0}
@@ -278,8 +278,8 @@ def test_progress_counts_evaluated_failed_and_stopped_points_apart() -> None:
 def test_an_interrupted_point_resumes_with_its_own_action_budget(tmp_path: Path) -> None:
     """The point's budget goes with the resume (a budget in minutes or actions was once
     dropped, and the resumed point trained until stopped)."""
-    from gantry.experiments import train_main
-    from gantry.sweep import run_point
+    from gantry.experiments.sweep import run_point
+    from gantry.experiments.training import train_main
 
     folder = tmp_path / "point"
     point = {"approach": "adjusted", "preset": "fast", "actions": 400, "seed": 0}

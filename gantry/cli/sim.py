@@ -8,13 +8,13 @@ import statistics
 import sys
 from collections.abc import Sequence
 
-from gantry.bound import MAX_BOUND_STATES
-from gantry.cellfile import load_cell
-from gantry.commands import CELL_HELP
-from gantry.config import CellConfig, ConfigError
-from gantry.evaluation import Baseline, EpisodeResult, paired, play
-from gantry.policies import BASELINES, POLICIES
-from gantry.progress import Progress
+from gantry.experiments.options import CELL_HELP
+from gantry.sim.bound import MAX_BOUND_STATES
+from gantry.sim.cellfile import load_cell
+from gantry.sim.config import CellConfig, ConfigError
+from gantry.sim.evaluation import Baseline, EpisodeResult, paired, play
+from gantry.sim.policies import BASELINES, POLICIES
+from gantry.sim.progress import Progress
 from rl.seeds import Stream, episode_seeds
 
 
@@ -122,12 +122,12 @@ def _bounds(args: argparse.Namespace, config: CellConfig, policies: list[str]) -
     """Print the bounds asked for and solve what the policies play; False (after saying
     why) where a policy cannot play the cell."""
     if args.bound:
-        from gantry.bound import capacity_bound, capacity_text
+        from gantry.sim.bound import capacity_bound, capacity_text
 
         print(capacity_text(capacity_bound(config)))
     exact = None
     if args.bound:
-        from gantry.bound import BoundUnavailable, relaxed_bound, report_to_stderr
+        from gantry.sim.bound import BoundUnavailable, relaxed_bound, report_to_stderr
 
         try:
             exact = relaxed_bound(config, args.bound_limit, report_to_stderr)
@@ -184,7 +184,7 @@ def _play(args: argparse.Namespace, config: CellConfig, policies: list[str]) -> 
 def _prepare(name: str, config: CellConfig, limit: int) -> bool:
     """Solve what the policy ``name`` plays (its registered ``prepare``) within ``limit``
     states; False (after saying why) where it cannot play the cell."""
-    from gantry.bound import BoundUnavailable
+    from gantry.sim.bound import BoundUnavailable
 
     prepare = BASELINES[name].prepare
     if prepare is None:
@@ -203,8 +203,8 @@ def _prepare(name: str, config: CellConfig, limit: int) -> bool:
 def _optimum(config: CellConfig, limit: int) -> bool:
     """Print the full-information optimum with the cell's failures and without; False
     (after saying why) where the cell has none."""
-    from gantry.bound import BoundUnavailable
-    from gantry.optimum import full_information_optimum, report_to_stderr
+    from gantry.sim.bound import BoundUnavailable
+    from gantry.sim.optimum import full_information_optimum, report_to_stderr
 
     cases = [True, False] if config.failures else [False]
     for failures in cases:
@@ -225,9 +225,3 @@ def _optimum(config: CellConfig, limit: int) -> bool:
             "state: an upper bound on any policy acting on the observation)"
         )
     return True
-
-
-def cli() -> None:
-    from gantry._cli import run
-
-    run(main)

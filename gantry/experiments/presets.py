@@ -24,9 +24,9 @@ the greedy dispatching rule on the first review episode:
 - A livelock is ``max(20, 4 · A)`` actions without a positive reward. In use (not in
   the model selection's review), the application policy hands a model that has gone
   that long without a delivery or a change of the grippers to the greedy rule until one
-  happens (``gantry.experiments.LearnedPolicy``).
+  happens (``gantry.experiments.training.LearnedPolicy``).
 - Every approach's masks refuse the loads after which the cell is stuck for good
-  (``gantry.cell.dead_end``; ``deadlock_guard`` in settings.json, set by ``gantry-train``).
+  (``gantry.sim.cell.dead_end``; ``deadlock_guard`` in settings.json, set by ``gantry-train``).
 - Model selection plays 20 review episodes every 10 episodes, each paired against
   greedy on the same episodes.
 - Without ``--episodes``, ``--minutes`` or ``--actions``, the budget is five times
@@ -42,10 +42,10 @@ from typing import Any
 
 import gymnasium as gym
 
-from gantry.config import CellConfig
-from gantry.env import GantryEnv
-from gantry.evaluation import Baseline, cell_of, play
-from gantry.policies import GreedyPolicy
+from gantry.sim.config import CellConfig
+from gantry.sim.env import GantryEnv
+from gantry.sim.evaluation import Baseline, cell_of, play
+from gantry.sim.policies import GreedyPolicy
 from rl.dqn import FAST, PRESETS, DQNConfig, review_seeds
 
 #: Each approach's presets: rl's thesis presets and ``auto``.

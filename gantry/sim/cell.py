@@ -12,7 +12,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from gantry.config import POSITIONS, CellConfig, Layout
+from gantry.sim.config import POSITIONS, CellConfig, Layout
 
 INF = math.inf
 

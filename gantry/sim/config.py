@@ -9,7 +9,7 @@ routes through the stages, and a gantry with 1 to 3 grippers. Left out, ``statio
 the conveyors, described by the shorthand fields ``processing_time``, ``mtbf``,
 ``mttr`` and ``repair_erlang_k``, all in one stage, one product. :attr:`CellConfig.layout`
 is the compiled form the simulator runs on. Cells are also read from TOML files
-(:mod:`gantry.cellfile`).
+(:mod:`gantry.sim.cellfile`).
 """
 
 from __future__ import annotations

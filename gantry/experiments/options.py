@@ -1,8 +1,8 @@
-"""The parsers and console entry points of ``gantry-train``, ``gantry-eval`` and
+"""The options of a run: the parsers of ``gantry-train``, ``gantry-eval`` and
 ``gantry-machine``.
 
 Built with argparse alone: ``--help`` and usage errors answer before numpy, torch,
-sympy or the simulator are imported (:mod:`gantry.experiments` does the work).
+sympy or the simulator are imported (:mod:`gantry.experiments.training` does the work).
 """
 
 from __future__ import annotations
@@ -115,24 +115,3 @@ def machine_parser() -> argparse.ArgumentParser:
     parser.add_argument("-o", "--output", help="the .rm file to write (default: print it)")
     parser.add_argument("--force", action="store_true", help="replace an existing --output")
     return parser
-
-
-def machine_cli() -> None:
-    machine_parser().parse_args()
-    from gantry._cli import run_command
-
-    run_command("gantry.machine", "main")
-
-
-def train_cli() -> None:
-    train_parser().parse_args()  # --help and usage errors end here, at once
-    from gantry._cli import run_command
-
-    run_command("gantry.experiments", "train_main")
-
-
-def eval_cli() -> None:
-    eval_parser().parse_args()
-    from gantry._cli import run_command
-
-    run_command("gantry.experiments", "eval_main")

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from gantry.cell import (
+from gantry.sim.cell import (
     ERROR_REASONS,
     OK,
     STATION_NAMES,
@@ -19,7 +19,7 @@ from gantry.cell import (
     Snapshot,
     action_names,
 )
-from gantry.config import CellConfig
+from gantry.sim.config import CellConfig
 
 Observation = NDArray[np.float32]
 
@@ -55,7 +55,7 @@ class GantryEnv(gym.Env[Observation, int]):
     visit it). Actions: move to each position, load per gripper, unload per gripper,
     wait. Rewards: thesis Table 9.3 (``config.rewards``). ``info["action_mask"]``: the
     actions that are no error; with ``deadlock_guard``, also no load after which the
-    cell is stuck for good (:func:`gantry.cell.dead_end`).
+    cell is stuck for good (:func:`gantry.sim.cell.dead_end`).
     """
 
     metadata = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012 (Gymnasium's convention)
@@ -168,7 +168,8 @@ class GantryEnv(gym.Env[Observation, int]):
 
     def action_masks(self) -> NDArray[np.int8]:
         """1 for each action that is not an error now (sb3-contrib's convention; with
-        ``deadlock_guard``, nor a load that leaves the cell stuck: :func:`gantry.cell.dead_end`)."""
+        ``deadlock_guard``, nor a load that leaves the cell stuck:
+        :func:`gantry.sim.cell.dead_end`)."""
         return self._entry().mask.copy()
 
     def _observation(self) -> Observation:

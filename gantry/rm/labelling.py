@@ -3,26 +3,26 @@
 The machine state ``u`` is read as the (possibly hypothetical) gripper contents, so the
 label is right for counterfactual machine states too: a load with gripper g is valid
 under u iff g is empty in u and a part can be picked up at the position in s, and so
-on — the same rule (:func:`gantry.cell.judge`) the simulator applies to its own
+on — the same rule (:func:`gantry.sim.cell.judge`) the simulator applies to its own
 grippers. Out of a terminal state (Error), the label describes the real grippers in s'
 (σ⁺ of Algorithm 4). This module imports :mod:`rewardmachines` (through
-:mod:`gantry.machine`); the simulator does not.
+:mod:`gantry.rm.machine`); the simulator does not.
 """
 
 from __future__ import annotations
 
-from gantry.cell import EMPTY, OK, STATION_NAMES, CellState, judge, refuse_dead_ends
-from gantry.config import CellConfig
-from gantry.machine import CellNaming
+from gantry.rm.machine import CellNaming
+from gantry.sim.cell import EMPTY, OK, STATION_NAMES, CellState, judge, refuse_dead_ends
+from gantry.sim.config import CellConfig
 
 _STATION = {name: i for i, name in enumerate(STATION_NAMES)}
 
 
 class GantryLabelling:
-    """L(u, s, a, s') for the machine :func:`gantry.machine.cell_machine` generates for
+    """L(u, s, a, s') for the machine :func:`gantry.rm.machine.cell_machine` generates for
     ``config`` (the thesis's two-gripper machine, 9.2, for the default cell; the running
     example's, Table 11.1, for one gripper). ``deadlock_guard``: :meth:`action_mask`
-    also refuses the loads after which the cell is stuck (:func:`gantry.cell.dead_end`),
+    also refuses the loads after which the cell is stuck (:func:`gantry.sim.cell.dead_end`),
     as the env's mask does with the same flag."""
 
     def __init__(self, config: CellConfig | None = None, deadlock_guard: bool = False) -> None:

@@ -7,8 +7,7 @@ import signal
 import sys
 from collections.abc import Callable
 
-#: The exit status of a command stopped by Ctrl-C or SIGTERM before its work was done.
-INTERRUPTED = 130
+from gantry.errors import INTERRUPTED
 
 
 def run(main: Callable[[], int]) -> None:

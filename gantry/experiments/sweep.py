@@ -51,10 +51,9 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from gantry._cli import INTERRUPTED
-from gantry.commands import APPROACHES, extra_missing
-from gantry.config import is_number
-from gantry.errors import GantryError
+from gantry.errors import INTERRUPTED, GantryError
+from gantry.experiments.options import APPROACHES, extra_missing
+from gantry.sim.config import is_number
 
 #: A point's values: gantry-train's options (the DQNConfig fields go under "dqn").
 OPTIONS: dict[str, type] = {
@@ -210,8 +209,8 @@ def load_sweep(path: Path) -> Sweep:
 
 def _values(table: Any, where: str, folder: Path) -> dict[str, Any]:
     """A table of point values, type-checked (cells resolved against ``folder``)."""
-    from gantry.cellfile import resolve_cell
-    from gantry.config import ConfigError
+    from gantry.sim.cellfile import resolve_cell
+    from gantry.sim.config import ConfigError
     from rl.dqn import override_value
 
     if not isinstance(table, dict):
@@ -254,7 +253,7 @@ def _values(table: Any, where: str, folder: Path) -> dict[str, Any]:
 
 
 def _complete(values: dict[str, Any], where: str) -> None:
-    from gantry.presets import check_preset
+    from gantry.experiments.presets import check_preset
 
     approach = values.setdefault("approach", "adjusted")
     if (problem := check_preset(approach, values.get("preset", "thesis"))) is not None:
@@ -318,7 +317,7 @@ def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) ->
             contextlib.redirect_stdout(stream),
             contextlib.redirect_stderr(stream),
         ):
-            from gantry.experiments import eval_main, train_main
+            from gantry.experiments.training import eval_main, train_main
 
             if not status.get("trained"):
                 argv = Point(out.name, point).argv(out)
@@ -704,8 +703,8 @@ def _best_bound(point: Path, evaluation: dict[str, Any]) -> float:
     the point's cell, as gantry-eval would)."""
     if "bound" in evaluation:
         return float(evaluation["bound"]["best"])
-    from gantry.cellfile import run_cell
-    from gantry.experiments import bounds_of
+    from gantry.experiments.training import bounds_of
+    from gantry.sim.cellfile import run_cell
 
     settings = point / "settings.json"
     cell = run_cell(json.loads(settings.read_text()), str(settings))
@@ -780,9 +779,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SweepError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-
-
-def cli() -> None:
-    from gantry._cli import run
-
-    run(main)

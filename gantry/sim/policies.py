@@ -5,7 +5,7 @@ A policy maps the simulator (its state and the action mask) to an action:
 that is not an error; ``greedy`` follows a dispatching rule; ``thesis`` is a scripted
 version of the learned policy the thesis describes in 9.3.1; ``optimal-cycle`` plays
 the cycle of the throughput bound; ``full-information`` plays the optimum of the cell
-with failures for a policy that sees the hidden state (:mod:`gantry.optimum`), an upper
+with failures for a policy that sees the hidden state (:mod:`gantry.sim.optimum`), an upper
 bound on every policy acting on the thesis's observation, not a rule to compare with.
 """
 
@@ -15,7 +15,7 @@ import random
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 
-from gantry.cell import (
+from gantry.sim.cell import (
     EMPTY,
     IN,
     OK,
@@ -28,7 +28,7 @@ from gantry.cell import (
     GantryCell,
     action_names,
 )
-from gantry.config import CellConfig
+from gantry.sim.config import CellConfig
 
 Policy = Callable[[GantryCell], int]
 
@@ -267,7 +267,7 @@ class ThesisPolicy:
 def _optimal_cycle(config: CellConfig) -> tuple[tuple[tuple[int, ...], int], ...]:
     """The bound's optimal cycle as (cell key, action) pairs; the key is what the cycle
     state looks like to the cell: location, grippers, station statuses."""
-    from gantry.bound import COMPLETED, EMPTY_STATION, relaxed_bound
+    from gantry.sim.bound import COMPLETED, EMPTY_STATION, relaxed_bound
 
     bound = relaxed_bound(config)
     names = action_names(config.grippers, config.positions)
@@ -287,7 +287,7 @@ def _optimal_cycle(config: CellConfig) -> tuple[tuple[tuple[int, ...], int], ...
 
 def has_optimal_cycle(config: CellConfig) -> bool:
     """Whether ``config``'s cell has a bound, and so an ``optimal-cycle`` policy."""
-    from gantry.bound import BoundUnavailable, relaxed_bound
+    from gantry.sim.bound import BoundUnavailable, relaxed_bound
 
     try:
         relaxed_bound(config)
@@ -297,7 +297,7 @@ def has_optimal_cycle(config: CellConfig) -> bool:
 
 
 class OptimalCyclePolicy:
-    """Plays the cycle of :func:`gantry.bound.throughput_bound` (the best possible
+    """Plays the cycle of :func:`gantry.sim.bound.throughput_bound` (the best possible
     throughput without failures, parts always waiting). It follows the cycle while the
     cell looks as the cycle expects (location, grippers, station statuses); where the
     cell leaves it (a failure, no part waiting, an action that would be an error) it
@@ -335,25 +335,25 @@ class BaselineSpec:
     #: evaluations pair the agent against it (where it was played)
     paired: bool = False
     #: solves what it plays, within a state limit, before it plays (raises
-    #: :class:`gantry.bound.BoundUnavailable` where it cannot)
+    #: :class:`gantry.sim.bound.BoundUnavailable` where it cannot)
     prepare: Callable[[CellConfig, int], object] | None = None
 
 
 def _prepare_cycle(config: CellConfig, limit: int) -> object:
-    from gantry.bound import relaxed_bound, report_to_stderr
+    from gantry.sim.bound import relaxed_bound, report_to_stderr
 
     return relaxed_bound(config, limit, report_to_stderr)
 
 
 def _prepare_optimum(config: CellConfig, limit: int) -> object:
-    from gantry.optimum import full_information_optimum, report_to_stderr
+    from gantry.sim.optimum import full_information_optimum, report_to_stderr
 
     return full_information_optimum(config, max_states=limit, report=report_to_stderr)
 
 
 def _full_information(config: CellConfig) -> Policy:
     # scipy and the solver load only when the policy is asked for
-    from gantry.optimum import FullInformationPolicy
+    from gantry.sim.optimum import FullInformationPolicy
 
     return FullInformationPolicy(config, fallback=GreedyPolicy())
 

@@ -18,10 +18,10 @@ from typing import Any, Protocol
 
 import gymnasium as gym
 
-from gantry.cell import GantryCell
-from gantry.config import CellConfig
-from gantry.env import GantryEnv
-from gantry.policies import make_policy
+from gantry.sim.cell import GantryCell
+from gantry.sim.config import CellConfig
+from gantry.sim.env import GantryEnv
+from gantry.sim.policies import make_policy
 
 
 class EvalPolicy(Protocol):
@@ -36,7 +36,7 @@ class EvalPolicy(Protocol):
 
 
 class Baseline:
-    """A policy of :mod:`gantry.policies` (it reads the simulator), on the plain cell."""
+    """A policy of :mod:`gantry.sim.policies` (it reads the simulator), on the plain cell."""
 
     def __init__(self, name: str, config: CellConfig | None = None, seed: int = 0) -> None:
         self.name, self.seed = name, seed

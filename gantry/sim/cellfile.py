@@ -47,7 +47,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from gantry.config import (
+from gantry.sim.config import (
     DISTRIBUTIONS,
     CellConfig,
     ConfigError,

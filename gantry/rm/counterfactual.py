@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from gantry.cell import Snapshot
-from gantry.env import GantryEnv, Observation
-from gantry.labelling import GantryLabelling
+from gantry.rm.labelling import GantryLabelling
+from gantry.sim.cell import Snapshot
+from gantry.sim.env import GantryEnv, Observation
 
 
 class GantryCounterfactuals:

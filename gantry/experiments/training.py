@@ -19,14 +19,23 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from gantry._cli import INTERRUPTED
-from gantry.cell import CellState, GantryCell
-from gantry.cellfile import cell_settings, run_cell
-from gantry.commands import APPROACHES, eval_parser, extra_missing, train_parser
-from gantry.config import CellConfig, ConfigError, Distribution
-from gantry.counterfactual import GantryCounterfactuals
-from gantry.env import GantryEnv
-from gantry.evaluation import (
+from gantry.errors import INTERRUPTED
+from gantry.experiments.options import APPROACHES, eval_parser, extra_missing, train_parser
+from gantry.experiments.presets import (
+    auto_budget,
+    auto_config,
+    check_preset,
+    greedy_guide,
+    greedy_reference,
+)
+from gantry.rm.counterfactual import GantryCounterfactuals
+from gantry.rm.labelling import GantryLabelling
+from gantry.rm.machine import CellNaming, machine_for, state_features
+from gantry.sim.cell import CellState, GantryCell
+from gantry.sim.cellfile import cell_settings, run_cell
+from gantry.sim.config import CellConfig, ConfigError, Distribution
+from gantry.sim.env import GantryEnv
+from gantry.sim.evaluation import (
     Baseline,
     EpisodeResult,
     EvalPolicy,
@@ -35,12 +44,9 @@ from gantry.evaluation import (
     play,
     summary,
 )
-from gantry.labelling import GantryLabelling
-from gantry.machine import CellNaming, machine_for, state_features
-from gantry.policies import BASELINES as POLICY_SPECS
-from gantry.policies import evaluated_baselines, paired_baselines
-from gantry.presets import auto_budget, auto_config, check_preset, greedy_guide, greedy_reference
-from gantry.progress import Progress
+from gantry.sim.policies import BASELINES as POLICY_SPECS
+from gantry.sim.policies import evaluated_baselines, paired_baselines
+from gantry.sim.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
 from rl.checkpoint import write_text_atomic
 from rl.dqn import TrainingDiverged, check_config, load_model, override_value
@@ -85,8 +91,8 @@ def make_env(
     (grippers carried by the machine) or, for ``basic``, the plain cell (grippers seen).
     ``crm=None``: no counterfactual experiences (for acting only). ``machine_input``:
     the machine state as a one-hot (the thesis) or as the grippers' one-hot contents
-    ("features", :func:`gantry.machine.state_features`). ``deadlock_guard``: the action
-    masks also refuse loads that leave the cell stuck (:func:`gantry.cell.dead_end`)."""
+    ("features", :func:`gantry.rm.machine.state_features`). ``deadlock_guard``: the action
+    masks also refuse loads that leave the cell stuck (:func:`gantry.sim.cell.dead_end`)."""
     config = config or CellConfig()
     if approach == "basic":
         return GantryEnv(config, include_grippers=True, deadlock_guard=deadlock_guard)
@@ -214,7 +220,7 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         "crm": args.crm,
         "learner": args.learner,
         "minutes": args.minutes,
-        # gantry's own part of the auto rule (gantry.presets): masks without dead ends
+        # gantry's own part of the auto rule (gantry.experiments.presets): masks without dead ends
         "deadlock_guard": args.preset == "auto",
         "dqn": dataclasses.asdict(config),
     }
@@ -536,7 +542,7 @@ class LearnedPolicy:
 #: The run's model without its livelock guard, evaluated beside the guarded agent.
 UNGUARDED = "agent, unguarded"
 #: The baselines every evaluation plays on the same episodes as the agent, where the cell
-#: has them (:data:`gantry.policies.BASELINES`, those marked ``evaluated``).
+#: has them (:data:`gantry.sim.policies.BASELINES`, those marked ``evaluated``).
 BASELINES = tuple(name for name, spec in POLICY_SPECS.items() if spec.evaluated)
 
 
@@ -653,7 +659,7 @@ def bounds_of(cell: CellConfig, exact: bool, full_information: bool = False) -> 
     failures, the exact bound without failures where ``exact`` (it is cached by the
     optimal-cycle baseline), the full-information optimum where ``full_information``
     (cached by its baseline), and the best (least) for the cell as it runs."""
-    from gantry.bound import capacity_bound, relaxed_bound
+    from gantry.sim.bound import capacity_bound, relaxed_bound
 
     found: dict[str, Any] = {}
     for key, failures in (("capacity", cell.failures), ("capacity_without_failures", False)):
@@ -665,7 +671,7 @@ def bounds_of(cell: CellConfig, exact: bool, full_information: bool = False) -> 
         found["exact_without_failures"] = relaxed_bound(cell).parts_per_hour
         best = min(best, found["exact_without_failures"])
     if full_information:
-        from gantry.optimum import full_information_optimum
+        from gantry.sim.optimum import full_information_optimum
 
         found["full_information"] = full_information_optimum(cell).upper
         best = min(best, found["full_information"])
@@ -767,8 +773,8 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {out}: cannot load the trained run: {error}", file=sys.stderr)
         return 2
     if args.full_information:
-        from gantry.bound import BoundUnavailable
-        from gantry.optimum import full_information_optimum, report_to_stderr
+        from gantry.sim.bound import BoundUnavailable
+        from gantry.sim.optimum import full_information_optimum, report_to_stderr
 
         try:
             full_information_optimum(agent.cell, report=report_to_stderr)

@@ -23,11 +23,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gantry.cell import action_names
-from gantry.cellfile import run_cell
-from gantry.config import ConfigError
-from gantry.env import observation_labels
 from gantry.errors import GantryError
+from gantry.sim.cell import action_names
+from gantry.sim.cellfile import run_cell
+from gantry.sim.config import ConfigError
+from gantry.sim.env import observation_labels
 
 
 def exponential_smoothing(values: Sequence[float], alpha: float = 0.005) -> NDArray[np.float64]:
@@ -218,7 +218,7 @@ def _label(settings: dict[str, Any]) -> str:
 def band(curves: Sequence[NDArray[np.float64]]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Mean over runs and the half-width of its 95 % interval (Student's t), on the
     length all runs share."""
-    from gantry.sweep import T975  # the sweep report's quantiles, so both agree
+    from gantry.experiments.sweep import T975  # the sweep report's quantiles, so both agree
 
     n = min(len(c) for c in curves)
     stacked = np.vstack([c[:n] for c in curves])
@@ -424,9 +424,3 @@ def main(argv: Sequence[str] | None = None) -> int:
             path.write_text(tables, encoding="utf-8")
             print(f"wrote {path}")
     return 0
-
-
-def cli() -> None:
-    from gantry._cli import run
-
-    run(main)

@@ -23,8 +23,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
-from gantry.config import CellConfig
 from gantry.errors import GantryError
+from gantry.sim.config import CellConfig
 
 EMPTY_STATION, COMPLETED = -1, -2
 

@@ -7,7 +7,7 @@ working time, so a working station fails at a constant rate). Parts always wait 
 input (more input can only help; at the thesis's arrival rate the queue grows without
 bound). A state is (location, gripper contents, each station empty, completed, processing
 with so many ticks left, or failed in a repair phase); the actions are the cell's own,
-judged by :func:`gantry.cell.judge`, with every error one 1-second idle.
+judged by :func:`gantry.sim.cell.judge`, with every error one 1-second idle.
 
 Time: deterministic actions last their exact durations in ticks that divide every time
 of the cell; what a failure or repair does during them is exact (matrix exponentials of
@@ -46,9 +46,9 @@ import scipy.sparse
 import scipy.sparse.csgraph
 import scipy.sparse.linalg
 
-from gantry.bound import BoundUnavailable, solution_key
-from gantry.cell import OK, S_COMPLETED, S_EMPTY, S_FAILED, S_IN_PROGRESS, GantryCell, judge
-from gantry.config import CellConfig
+from gantry.sim.bound import BoundUnavailable, solution_key
+from gantry.sim.cell import OK, S_COMPLETED, S_EMPTY, S_FAILED, S_IN_PROGRESS, GantryCell, judge
+from gantry.sim.config import CellConfig
 
 EMPTY, COMPLETED, FAILED = -1, -2, -100
 State = tuple[int, ...]  # (location, *grippers, *stations)
@@ -572,7 +572,7 @@ def full_information_optimum(
     ``failures``: default the cell's own setting. ``tolerance``: the width of the
     bracket on the gain at which iteration stops (parts/h). Solved once per cell and
     kept in memory and, with ``cache``, in :func:`cache_dir` (a solve takes about two
-    minutes for the thesis's cell). Raises :class:`~gantry.bound.BoundUnavailable`
+    minutes for the thesis's cell). Raises :class:`~gantry.sim.bound.BoundUnavailable`
     where the cell has random processing times, several products, failures the model
     does not cover, or more than ``max_states`` states."""
     if not (event_step > 0 and math.isfinite(event_step)):

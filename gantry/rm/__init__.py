@@ -1,0 +1,2 @@
+"""The bridge to reward machines: the machine generated for a cell, the labelling
+function, and the counterfactual replays of the cell."""
