@@ -4,9 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Mapping
 from types import MappingProxyType
-from typing import Any, TypeGuard
+from typing import TYPE_CHECKING, Any, TypeGuard
 
 import networkx as nx
+
+if TYPE_CHECKING:
+    import graphviz
 
 from automata.errors import (
     AutomatonError,
@@ -48,6 +51,63 @@ class Frozen:
         self.__dict__.update(state)
         if isinstance(state.get("transitions"), Mapping):
             self.__dict__["transitions"] = _read_only(state["transitions"])
+
+
+class Model(Frozen):
+    """What every automaton model shares: equality on the fields that define it
+    (:meth:`_identity`), a hash on a cheap part of them (:meth:`_hash_key`), a short
+    repr, completeness of the transition table, and drawing (:mod:`automata.render`)."""
+
+    states: frozenset[State]
+    transitions: Mapping[State, Mapping[Symbol, Any]]
+
+    def _identity(self) -> tuple[Any, ...]:
+        raise NotImplementedError
+
+    def _hash_key(self) -> tuple[Any, ...]:
+        raise NotImplementedError
+
+    def _summary(self) -> str:
+        raise NotImplementedError
+
+    def _inputs(self) -> frozenset[Symbol]:
+        """The symbols every state should have a transition on."""
+        raise NotImplementedError
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, type(self)):
+            return NotImplemented
+        return self._identity() == other._identity()
+
+    def __hash__(self) -> int:
+        return hash(self._hash_key())
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._summary()})"
+
+    def is_complete(self) -> bool:
+        inputs = self._inputs()
+        return all(a in self.transitions.get(q, {}) for q in self.states for a in inputs)
+
+    def missing_transitions(self) -> list[tuple[State, Symbol]]:
+        """Every ``(state, symbol)`` without a transition, in a stable order."""
+        return [
+            (q, a)
+            for q in sorted(self.states, key=sort_key)
+            for a in sorted(self._inputs(), key=sort_key)
+            if a not in self.transitions.get(q, {})
+        ]
+
+    def to_graphviz(self) -> graphviz.Digraph:
+        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
+        from automata.render import to_graphviz
+
+        return to_graphviz(self)  # type: ignore[arg-type]
+
+    def _repr_svg_(self) -> str | None:
+        from automata.render import svg_or_none
+
+        return svg_or_none(self)  # type: ignore[arg-type]
 
 
 def _read_only(table: Mapping[Any, Mapping[Any, Any]]) -> Mapping[Any, Mapping[Any, Any]]:

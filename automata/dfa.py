@@ -7,7 +7,7 @@ from collections.abc import Hashable, Iterable, Mapping
 from typing import TYPE_CHECKING
 
 from automata._base import (
-    Frozen,
+    Model,
     collection,
     fresh_state,
     mapping,
@@ -20,26 +20,15 @@ from automata._base import (
 from automata.errors import InvalidStateError, InvalidSymbolError
 
 if TYPE_CHECKING:
-    import graphviz
+    pass
 
 State = Hashable
 Symbol = Hashable
 Word = tuple[Symbol, ...]
 
 
-class DFA(Frozen):
+class DFA(Model):
     """A DFA; ``transitions[q][a]`` is the successor, and a missing one rejects."""
-
-    def to_graphviz(self) -> graphviz.Digraph:
-        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
-        from automata.render import to_graphviz
-
-        return to_graphviz(self)
-
-    def _repr_svg_(self) -> str | None:
-        from automata.render import svg_or_none
-
-        return svg_or_none(self)
 
     def __init__(
         self,
@@ -68,22 +57,17 @@ class DFA(Frozen):
         self.transitions: Mapping[State, Mapping[Symbol, State]] = table
         self._freeze()
 
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, DFA):
-            return NotImplemented
-        return (
-            self.states == other.states
-            and self.alphabet == other.alphabet
-            and self.initial == other.initial
-            and self.final == other.final
-            and self.transitions == other.transitions
-        )
+    def _identity(self) -> tuple[object, ...]:
+        return (self.states, self.alphabet, self.initial, self.final, self.transitions)
 
-    def __hash__(self) -> int:
-        return hash((self.states, self.alphabet, self.initial, self.final))
+    def _hash_key(self) -> tuple[object, ...]:
+        return (self.states, self.alphabet, self.initial, self.final)
 
-    def __repr__(self) -> str:
-        return f"DFA({len(self.states)} states, {len(self.alphabet)} symbols)"
+    def _summary(self) -> str:
+        return f"{len(self.states)} states, {len(self.alphabet)} symbols"
+
+    def _inputs(self) -> frozenset[Symbol]:
+        return self.alphabet
 
     # ------------------------------------------------------------------ running
     def step(self, state: State, symbol: Symbol) -> State | None:
@@ -107,9 +91,6 @@ class DFA(Frozen):
         return run is not None and run[-1] in self.final
 
     # ------------------------------------------------------------------ structure
-    def is_complete(self) -> bool:
-        return all(a in self.transitions.get(q, {}) for q in self.states for a in self.alphabet)
-
     def complete(self, sink: State | None = None) -> DFA:
         """The same language with every transition defined (a rejecting sink is added)."""
         if self.is_complete():

@@ -11,7 +11,7 @@ import networkx as nx
 import numpy as np
 
 from automata._base import (
-    Frozen,
+    Model,
     collection,
     fresh_state,
     mapping,
@@ -33,7 +33,7 @@ from automata.errors import (
 from automata.words import Lasso, run_lasso
 
 if TYPE_CHECKING:
-    import graphviz
+    pass
 
 State = Hashable
 Symbol = Hashable
@@ -42,21 +42,23 @@ Symbol = Hashable
 MAX_ENUMERATED_SCC = 14
 
 
-class _OmegaAutomaton(Frozen):
+class _OmegaAutomaton(Model):
     states: frozenset[State]
     alphabet: frozenset[Symbol]
     condition: Condition
 
-    def to_graphviz(self) -> graphviz.Digraph:
-        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
-        from automata.render import to_graphviz
+    def _identity(self) -> tuple[object, ...]:
+        rows = _nonempty_rows(self.transitions)
+        return (self.states, self.alphabet, self.initial_states(), self.condition, rows)
 
-        return to_graphviz(self)  # type: ignore[arg-type]
+    def _hash_key(self) -> tuple[object, ...]:
+        return (self.states, self.alphabet, self.initial_states(), self.condition)
 
-    def _repr_svg_(self) -> str | None:
-        from automata.render import svg_or_none
+    def _summary(self) -> str:
+        return f"{len(self.states)} states, {len(self.alphabet)} symbols, {self.condition!r}"
 
-        return svg_or_none(self)  # type: ignore[arg-type]
+    def _inputs(self) -> frozenset[Symbol]:
+        return self.alphabet
 
     def _validate_condition(self) -> None:
         if not isinstance(self.condition, Condition):
@@ -111,7 +113,7 @@ class _OmegaAutomaton(Frozen):
 
     def _row_symbols(self, q: State) -> list[Symbol]:
         """The symbols ``q`` has transitions on, in the alphabet's sorted order."""
-        row: Mapping[Symbol, object] = self.transitions.get(q, {})  # type: ignore[attr-defined]
+        row: Mapping[Symbol, object] = self.transitions.get(q, {})
         if len(self._symbols) <= 4 * len(row) + 8:
             return [a for a in self._symbols if a in row]
         return sorted(row, key=sort_key)
@@ -129,7 +131,7 @@ class _OmegaAutomaton(Frozen):
         else:
             states = sorted(self.states, key=sort_key)
         index = {q: i for i, q in enumerate(states)}
-        table: Mapping[State, Mapping[Symbol, object]] = self.transitions  # type: ignore[attr-defined]
+        table: Mapping[State, Mapping[Symbol, object]] = self.transitions
         empty: Mapping[Symbol, object] = {}
         rows = [table.get(q, empty) for q in states]
         if isinstance(self, DeterministicOmegaAutomaton):
@@ -248,26 +250,6 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
         self._validate_condition()
         self._freeze()
 
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, DeterministicOmegaAutomaton):
-            return NotImplemented
-        return (
-            self.states == other.states
-            and self.alphabet == other.alphabet
-            and self.initial == other.initial
-            and self.condition == other.condition
-            and _nonempty_rows(self.transitions) == _nonempty_rows(other.transitions)
-        )
-
-    def __hash__(self) -> int:
-        return hash((self.states, self.alphabet, self.initial, self.condition))
-
-    def __repr__(self) -> str:
-        return (
-            f"DeterministicOmegaAutomaton({len(self.states)} states, "
-            f"{len(self.alphabet)} symbols, {self.condition!r})"
-        )
-
     def edges(self) -> Iterator[tuple[State, Symbol, State]]:
         for q, row in self.transitions.items():
             for a, r in row.items():
@@ -282,9 +264,6 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
 
     def step(self, state: State, symbol: Symbol) -> State | None:
         return self.transitions.get(state, {}).get(symbol)
-
-    def is_complete(self) -> bool:
-        return all(a in self.transitions.get(q, {}) for q in self.states for a in self.alphabet)
 
     def run(self, word: Lasso) -> Lasso | None:
         """The run on ``word`` as a lasso of states (state before each symbol), or
@@ -440,26 +419,6 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
         self.transitions: Mapping[State, Mapping[Symbol, frozenset[State]]] = table
         self._validate_condition()
         self._freeze()
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, NondeterministicOmegaAutomaton):
-            return NotImplemented
-        return (
-            self.states == other.states
-            and self.alphabet == other.alphabet
-            and self.initial == other.initial
-            and self.condition == other.condition
-            and _nonempty_rows(self.transitions) == _nonempty_rows(other.transitions)
-        )
-
-    def __hash__(self) -> int:
-        return hash((self.states, self.alphabet, self.initial, self.condition))
-
-    def __repr__(self) -> str:
-        return (
-            f"NondeterministicOmegaAutomaton({len(self.states)} states, "
-            f"{len(self.alphabet)} symbols, {self.condition!r})"
-        )
 
     def edges(self) -> Iterator[tuple[State, Symbol, State]]:
         for q, row in self.transitions.items():

@@ -6,13 +6,12 @@ from collections.abc import Hashable, Iterable, Mapping
 from typing import TYPE_CHECKING
 
 from automata._base import (
-    Frozen,
+    Model,
     collection,
     mapping,
     require_state,
     require_symbol,
     require_word,
-    sort_key,
 )
 from automata.errors import (
     IncompleteError,
@@ -22,26 +21,15 @@ from automata.errors import (
 )
 
 if TYPE_CHECKING:
-    import graphviz
+    pass
 
 State = Hashable
 Symbol = Hashable
 Output = Hashable
 
 
-class Mealy(Frozen):
+class Mealy(Model):
     """``transitions[q][a] == (next_state, output)``."""
-
-    def to_graphviz(self) -> graphviz.Digraph:
-        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
-        from automata.render import to_graphviz
-
-        return to_graphviz(self)
-
-    def _repr_svg_(self) -> str | None:
-        from automata.render import svg_or_none
-
-        return svg_or_none(self)
 
     def __init__(
         self,
@@ -111,34 +99,23 @@ class Mealy(Frozen):
             initial=initial,
         )
 
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, Mealy):
-            return NotImplemented
+    def _identity(self) -> tuple[object, ...]:
         return (
-            self.states == other.states
-            and self.input_alphabet == other.input_alphabet
-            and self.output_alphabet == other.output_alphabet
-            and self.initial == other.initial
-            and self.transitions == other.transitions
+            self.states,
+            self.input_alphabet,
+            self.output_alphabet,
+            self.initial,
+            self.transitions,
         )
 
-    def __hash__(self) -> int:
-        return hash((self.states, self.input_alphabet, self.initial))
+    def _hash_key(self) -> tuple[object, ...]:
+        return (self.states, self.input_alphabet, self.initial)
 
-    def __repr__(self) -> str:
-        return f"Mealy({len(self.states)} states, {len(self.input_alphabet)} inputs)"
+    def _summary(self) -> str:
+        return f"{len(self.states)} states, {len(self.input_alphabet)} inputs"
 
-    def missing_transitions(self) -> list[tuple[State, Symbol]]:
-        """Every ``(state, symbol)`` without a transition, in a stable order."""
-        return [
-            (q, a)
-            for q in sorted(self.states, key=sort_key)
-            for a in sorted(self.input_alphabet, key=sort_key)
-            if a not in self.transitions.get(q, {})
-        ]
-
-    def is_complete(self) -> bool:
-        return not self.missing_transitions()
+    def _inputs(self) -> frozenset[Symbol]:
+        return self.input_alphabet
 
     def require_complete(self) -> None:
         """Raise :class:`IncompleteError` naming the first missing transition."""
@@ -166,19 +143,8 @@ class Mealy(Frozen):
         return tuple(outputs)
 
 
-class Moore(Frozen):
+class Moore(Model):
     """``transitions[q][a]`` is the next state; ``outputs[q]`` the output of ``q``."""
-
-    def to_graphviz(self) -> graphviz.Digraph:
-        """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
-        from automata.render import to_graphviz
-
-        return to_graphviz(self)
-
-    def _repr_svg_(self) -> str | None:
-        from automata.render import svg_or_none
-
-        return svg_or_none(self)
 
     def __init__(
         self,
@@ -217,34 +183,24 @@ class Moore(Frozen):
         self.outputs: Mapping[State, Output] = dict(outputs)
         self._freeze()
 
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, Moore):
-            return NotImplemented
+    def _identity(self) -> tuple[object, ...]:
         return (
-            self.states == other.states
-            and self.input_alphabet == other.input_alphabet
-            and self.output_alphabet == other.output_alphabet
-            and self.initial == other.initial
-            and self.transitions == other.transitions
-            and self.outputs == other.outputs
+            self.states,
+            self.input_alphabet,
+            self.output_alphabet,
+            self.initial,
+            self.transitions,
+            self.outputs,
         )
 
-    def __hash__(self) -> int:
-        return hash((self.states, self.input_alphabet, self.initial))
+    def _hash_key(self) -> tuple[object, ...]:
+        return (self.states, self.input_alphabet, self.initial)
 
-    def __repr__(self) -> str:
-        return f"Moore({len(self.states)} states, {len(self.input_alphabet)} inputs)"
+    def _summary(self) -> str:
+        return f"{len(self.states)} states, {len(self.input_alphabet)} inputs"
 
-    def missing_transitions(self) -> list[tuple[State, Symbol]]:
-        return [
-            (q, a)
-            for q in sorted(self.states, key=sort_key)
-            for a in sorted(self.input_alphabet, key=sort_key)
-            if a not in self.transitions.get(q, {})
-        ]
-
-    def is_complete(self) -> bool:
-        return not self.missing_transitions()
+    def _inputs(self) -> frozenset[Symbol]:
+        return self.input_alphabet
 
     def require_complete(self) -> None:
         missing = self.missing_transitions()
