@@ -28,7 +28,42 @@ Symbol = Hashable
 Output = Hashable
 
 
-class Mealy(Model):
+class _Transducer(Model):
+    """What Mealy and Moore machines share."""
+
+    input_alphabet: frozenset[Symbol]
+    output_alphabet: frozenset[Output]
+    initial: State
+
+    def _identity(self) -> tuple[object, ...]:
+        return (
+            self.states,
+            self.input_alphabet,
+            self.output_alphabet,
+            self.initial,
+            self.transitions,
+        )
+
+    def _hash_key(self) -> tuple[object, ...]:
+        return (self.states, self.input_alphabet, self.initial)
+
+    def _summary(self) -> str:
+        return f"{len(self.states)} states, {len(self.input_alphabet)} inputs"
+
+    def _inputs(self) -> frozenset[Symbol]:
+        return self.input_alphabet
+
+    def require_complete(self) -> None:
+        """Raise :class:`IncompleteError` naming the first missing transition."""
+        missing = self.missing_transitions()
+        if missing:
+            q, a = missing[0]
+            raise IncompleteError(
+                f"state {q!r} has no transition on {a!r} ({len(missing)} missing in all)"
+            )
+
+
+class Mealy(_Transducer):
     """``transitions[q][a] == (next_state, output)``."""
 
     def __init__(
@@ -99,33 +134,6 @@ class Mealy(Model):
             initial=initial,
         )
 
-    def _identity(self) -> tuple[object, ...]:
-        return (
-            self.states,
-            self.input_alphabet,
-            self.output_alphabet,
-            self.initial,
-            self.transitions,
-        )
-
-    def _hash_key(self) -> tuple[object, ...]:
-        return (self.states, self.input_alphabet, self.initial)
-
-    def _summary(self) -> str:
-        return f"{len(self.states)} states, {len(self.input_alphabet)} inputs"
-
-    def _inputs(self) -> frozenset[Symbol]:
-        return self.input_alphabet
-
-    def require_complete(self) -> None:
-        """Raise :class:`IncompleteError` naming the first missing transition."""
-        missing = self.missing_transitions()
-        if missing:
-            q, a = missing[0]
-            raise IncompleteError(
-                f"state {q!r} has no transition on {a!r} ({len(missing)} missing in all)"
-            )
-
     def step(self, state: State, symbol: Symbol) -> tuple[State, Output]:
         try:
             return self.transitions[state][symbol]
@@ -143,7 +151,7 @@ class Mealy(Model):
         return tuple(outputs)
 
 
-class Moore(Model):
+class Moore(_Transducer):
     """``transitions[q][a]`` is the next state; ``outputs[q]`` the output of ``q``."""
 
     def __init__(
@@ -184,31 +192,7 @@ class Moore(Model):
         self._freeze()
 
     def _identity(self) -> tuple[object, ...]:
-        return (
-            self.states,
-            self.input_alphabet,
-            self.output_alphabet,
-            self.initial,
-            self.transitions,
-            self.outputs,
-        )
-
-    def _hash_key(self) -> tuple[object, ...]:
-        return (self.states, self.input_alphabet, self.initial)
-
-    def _summary(self) -> str:
-        return f"{len(self.states)} states, {len(self.input_alphabet)} inputs"
-
-    def _inputs(self) -> frozenset[Symbol]:
-        return self.input_alphabet
-
-    def require_complete(self) -> None:
-        missing = self.missing_transitions()
-        if missing:
-            q, a = missing[0]
-            raise IncompleteError(
-                f"state {q!r} has no transition on {a!r} ({len(missing)} missing in all)"
-            )
+        return (*super()._identity(), self.outputs)
 
     def transduce(self, word: Iterable[Symbol]) -> tuple[Output, ...]:
         """The outputs of the states visited: ``len(word) + 1`` of them, the initial
