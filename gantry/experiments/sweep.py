@@ -620,34 +620,50 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
         missing += [name for name, d in members if d is None]
         if not done:
             continue
-        row: dict[str, Any] = {"group": group, "seeds": len(done)}
-        agent = [d["episodes"]["agent"]["throughput_mean"] for d in done]
-        row["agent"] = confidence(agent)
-        for against in ("greedy", "optimal-cycle"):
-            diffs = [
-                d["paired"][against]["mean_difference"] for d in done if against in d["paired"]
-            ]
-            if len(diffs) == len(done):
-                row[f"agent - {against}"] = confidence(diffs)
-                row[f"{against} seeds ahead"] = sum(x > 0 for x in diffs)
-        unguarded = [
-            d["livelock_guard"]["unguarded_paired"]["greedy"]["mean_difference"]
-            for d in done
-            if "greedy" in d.get("livelock_guard", {}).get("unguarded_paired", {})
-        ]
-        if len(unguarded) == len(done):
-            row["unguarded - greedy"] = confidence(unguarded)
-        long = [d["long_run"]["failures"]["agent"]["throughput"] for d in done]
-        row["long run"] = confidence(long)
-        best = _best_bound(out / next(n for n, d in members if d is not None), done[0])
-        row["bound"] = best
-        row["agent share"] = confidence([a / best for a in agent])
-        greedy = [d["episodes"]["greedy"]["throughput_mean"] for d in done]
-        row["greedy share"] = confidence([g / best for g in greedy])
-        row["long run share"] = confidence([x / best for x in long])
-        greedy_long = [d["long_run"]["failures"]["greedy"]["throughput"] for d in done]
-        row["greedy long run share"] = confidence([x / best for x in greedy_long])
-        rows.append(row)
+        rows.append(_group_row(out, group, members, done))
+    lines = _table(held, out, rows)
+    if missing:
+        lines += ["", f"Not evaluated (failed or not run yet): {', '.join(missing)}."]
+    return "\n".join(lines) + "\n", rows
+
+
+def _group_row(
+    out: Path,
+    group: str,
+    members: list[tuple[str, dict[str, Any] | None]],
+    done: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """One group's row of the report: its evaluated seeds summarised."""
+    row: dict[str, Any] = {"group": group, "seeds": len(done)}
+    agent = [d["episodes"]["agent"]["throughput_mean"] for d in done]
+    row["agent"] = confidence(agent)
+    for against in ("greedy", "optimal-cycle"):
+        diffs = [d["paired"][against]["mean_difference"] for d in done if against in d["paired"]]
+        if len(diffs) == len(done):
+            row[f"agent - {against}"] = confidence(diffs)
+            row[f"{against} seeds ahead"] = sum(x > 0 for x in diffs)
+    unguarded = [
+        d["livelock_guard"]["unguarded_paired"]["greedy"]["mean_difference"]
+        for d in done
+        if "greedy" in d.get("livelock_guard", {}).get("unguarded_paired", {})
+    ]
+    if len(unguarded) == len(done):
+        row["unguarded - greedy"] = confidence(unguarded)
+    long = [d["long_run"]["failures"]["agent"]["throughput"] for d in done]
+    row["long run"] = confidence(long)
+    best = _best_bound(out / next(n for n, d in members if d is not None), done[0])
+    row["bound"] = best
+    row["agent share"] = confidence([a / best for a in agent])
+    greedy = [d["episodes"]["greedy"]["throughput_mean"] for d in done]
+    row["greedy share"] = confidence([g / best for g in greedy])
+    row["long run share"] = confidence([x / best for x in long])
+    greedy_long = [d["long_run"]["failures"]["greedy"]["throughput"] for d in done]
+    row["greedy long run share"] = confidence([x / best for x in greedy_long])
+    return row
+
+
+def _table(held: dict[str, Any], out: Path, rows: list[dict[str, Any]]) -> list[str]:
+    """The report's heading and its table, one line per group."""
     lines = [f"# Sweep {held['name']!r} ({out})", ""]
     evaluation = held["evaluate"]
     lines.append(
@@ -693,9 +709,7 @@ def report(out: Path) -> tuple[str, list[dict[str, Any]]]:
         if guarded:
             values.insert(5, cell(row.get("unguarded - greedy")))
         lines.append("| " + " | ".join(values) + " |")
-    if missing:
-        lines += ["", f"Not evaluated (failed or not run yet): {', '.join(missing)}."]
-    return "\n".join(lines) + "\n", rows
+    return lines
 
 
 def _best_bound(point: Path, evaluation: dict[str, Any]) -> float:

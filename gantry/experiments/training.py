@@ -608,16 +608,34 @@ def evaluate(
             "validation_guarded": agent.guarded,
             "unguarded_paired": paired_all[UNGUARDED],
         }
-    results["long_run"] = {}
+    results["long_run"] = _long_runs(policies, agent, long_hours, progress, results)
+    results["cycle"] = _steady_cycle(agent)
+    progress.update(3)
+    results["scenarios"] = _scenarios(agent, progress)
+    progress.close()
+    return results
+
+
+def _long_runs(
+    policies: dict[str, EvalPolicy],
+    agent: LearnedPolicy,
+    hours: float,
+    progress: Progress,
+    results: dict[str, Any],
+) -> dict[str, Any]:
+    """One long run with failures and one without, every policy on the same one (the
+    livelock guard's counts go into ``results``)."""
+    runs: dict[str, Any] = {}
+    cell = agent.cell
     for label, failures, index in (("failures", True, 0), ("no failures", False, 1)):
-        long = dataclasses.replace(cell, episode_length=long_hours * 3600.0, failures=failures)
+        long = dataclasses.replace(cell, episode_length=hours * 3600.0, failures=failures)
         seed = episode_seed("long-run", index)
-        row: dict[str, Any] = {"hours": long_hours, "seed": seed}
+        row: dict[str, Any] = {"hours": hours, "seed": seed}
         agent.acted = agent.guarded = 0
         for name, policy in policies.items():
             env = policy.make_env(long)
             r = play(policy, long, seed, env)
-            progress.update(long_hours)
+            progress.update(hours)
             row[name] = {"throughput": r.throughput, "errors": r.errors}
             if name == "agent" and isinstance(env, RewardMachineEnv):
                 meets, inf = env.meets_muller_condition()
@@ -628,10 +646,14 @@ def evaluate(
                 "actions": agent.acted,
                 "guarded": agent.guarded,
             }
-        results["long_run"][label] = row
-    # The policy's cycle without failures, parts always waiting.
+        runs[label] = row
+    return runs
+
+
+def _steady_cycle(agent: LearnedPolicy) -> dict[str, Any]:
+    """The policy's cycle without failures, parts always waiting."""
     steady = dataclasses.replace(
-        cell,
+        agent.cell,
         failures=False,
         arrival=Distribution.uniform(0.0, 4.0),
         episode_length=3 * 3600.0,
@@ -639,19 +661,22 @@ def evaluate(
     env = agent.make_env(steady)
     run = play(agent, steady, episode_seed("long-run", 2), env, keep_actions=True)
     trace = list(env.trace[1:]) if isinstance(env, RewardMachineEnv) else []
-    results["cycle"] = _cycle_lengths(env, list(run.actions_taken), trace)
-    results["cycle"]["throughput"] = run.throughput
-    progress.update(3)
-    results["scenarios"] = {}
-    names = cell.layout.station_names
+    cycle = _cycle_lengths(env, list(run.actions_taken), trace)
+    cycle["throughput"] = run.throughput
+    return cycle
+
+
+def _scenarios(agent: LearnedPolicy, progress: Progress) -> dict[str, Any]:
+    """What the policy does when one station, the other or both fail."""
+    names = agent.cell.layout.station_names
     scenarios: list[tuple[str, tuple[int, ...]]] = [(f"{names[0]} fails", (0,))]
     if len(names) > 1:
         scenarios += [(f"{names[1]} fails", (1,)), ("both fail", (0, 1))]
+    found = {}
     for name, stations in scenarios:
-        results["scenarios"][name] = _scenario(agent, stations)
+        found[name] = _scenario(agent, stations)
         progress.update(1)
-    progress.close()
-    return results
+    return found
 
 
 def bounds_of(cell: CellConfig, exact: bool, full_information: bool = False) -> dict[str, Any]:
