@@ -300,6 +300,28 @@ class Layout:
 
     def __init__(self, config: CellConfig) -> None:
         c = config
+        self._rail(c)
+        self._stations(c)
+        self._stages(c)
+        self._products(c)
+        self._contents()
+        self.arrival = (
+            c.arrival
+            if c.arrival is not None
+            else Distribution.uniform(c.interarrival_low, c.interarrival_high)
+        )
+        seg = c.segment_times
+        self.ride = tuple(
+            tuple(float(sum(seg[min(a, b) : max(a, b)])) for b in range(len(seg) + 1))
+            for a in range(len(seg) + 1)
+        )
+        self.failures = c.failures
+        self.rewards = c.rewards
+        n = len(c.positions)
+        self.n_moves = n
+        self.grippers = c.grippers
+
+    def _rail(self, c: CellConfig) -> None:
         self.positions = c.positions
         _names("positions", c.positions)
         for field in ("input", "output"):
@@ -312,6 +334,8 @@ class Layout:
             raise ConfigError(f"output: must differ from input ({c.input!r})")
         self.input = c.positions.index(c.input)
         self.output = c.positions.index(c.output)
+
+    def _stations(self, c: CellConfig) -> None:
         stations = c.stations
         if stations is None:
             failure = Failure(
@@ -351,6 +375,9 @@ class Layout:
         self.station_names = tuple(names)
         self.station_at = tuple(names.index(p) if p in names else -1 for p in c.positions)
         self.station_position = tuple(c.positions.index(n) for n in names)
+
+    def _stages(self, c: CellConfig) -> None:
+        names, stations = list(self.station_names), self.stations
         stages = c.stages if c.stages is not None else (Stage("process", tuple(names)),)
         stages = tuple(stages)
         if not stages:
@@ -375,6 +402,9 @@ class Layout:
         self.stages = stages
         self.stage_names = tuple(stage_names)
         self.station_stage = tuple(stage_of)
+
+    def _products(self, c: CellConfig) -> None:
+        stage_names = list(self.stage_names)
         products = c.products if c.products is not None else (Product("part", tuple(stage_names)),)
         products = tuple(products)
         if not products:
@@ -409,6 +439,10 @@ class Layout:
             running += product.share / total
             shares.append(running)
         self.cumulative_shares = tuple(shares)
+
+    def _contents(self) -> None:
+        products, stage_names = self.products, list(self.stage_names)
+        stage_of, stations = self.station_stage, self.stations
         # Contents: (product, stages done); index 0 is "empty".
         contents: list[tuple[int, int]] = [(-1, 0)]
         for k, product in enumerate(products):
@@ -439,21 +473,6 @@ class Layout:
             )
             for i in range(len(stations))
         )
-        self.arrival = (
-            c.arrival
-            if c.arrival is not None
-            else Distribution.uniform(c.interarrival_low, c.interarrival_high)
-        )
-        seg = c.segment_times
-        self.ride = tuple(
-            tuple(float(sum(seg[min(a, b) : max(a, b)])) for b in range(len(seg) + 1))
-            for a in range(len(seg) + 1)
-        )
-        self.failures = c.failures
-        self.rewards = c.rewards
-        n = len(c.positions)
-        self.n_moves = n
-        self.grippers = c.grippers
 
     def product_of_content(self, name: str) -> int:
         """The product index of a content name (-1: empty or none)."""
