@@ -233,6 +233,31 @@ class _Reader:
             raise self.fail(key, f"must be an array of tables ([[{key}]]), not {value!r}")
         return value
 
+    def stages(self, data: dict[str, Any]) -> tuple[Stage, ...]:
+        stages = []
+        for i, s in enumerate(self.tables(data, "stages")):
+            self.keys(s, f"stages[{i}]", {"name", "stations"}, {"name", "stations"})
+            stages.append(
+                Stage(
+                    self.text(s["name"], f"stages[{i}].name"),
+                    self.names(s["stations"], f"stages[{i}].stations"),
+                )
+            )
+        return tuple(stages)
+
+    def products(self, data: dict[str, Any]) -> tuple[Product, ...]:
+        products = []
+        for i, p in enumerate(self.tables(data, "products")):
+            self.keys(p, f"products[{i}]", {"name", "route", "share"}, {"name", "route"})
+            products.append(
+                Product(
+                    self.text(p["name"], f"products[{i}].name"),
+                    self.names(p["route"], f"products[{i}].route"),
+                    self.number(p.get("share", 1.0), f"products[{i}].share"),
+                )
+            )
+        return tuple(products)
+
     def cell(self, data: dict[str, Any]) -> CellConfig:
         self.keys(data, "", TOP)
         for section, allowed in SECTIONS.items():
@@ -272,28 +297,9 @@ class _Reader:
             self.station(s, f"stations[{i}]") for i, s in enumerate(self.tables(data, "stations"))
         )
         if "stages" in data:
-            stages = []
-            for i, s in enumerate(self.tables(data, "stages")):
-                self.keys(s, f"stages[{i}]", {"name", "stations"}, {"name", "stations"})
-                stages.append(
-                    Stage(
-                        self.text(s["name"], f"stages[{i}].name"),
-                        self.names(s["stations"], f"stages[{i}].stations"),
-                    )
-                )
-            kwargs["stages"] = tuple(stages)
+            kwargs["stages"] = self.stages(data)
         if "products" in data:
-            products = []
-            for i, p in enumerate(self.tables(data, "products")):
-                self.keys(p, f"products[{i}]", {"name", "route", "share"}, {"name", "route"})
-                products.append(
-                    Product(
-                        self.text(p["name"], f"products[{i}].name"),
-                        self.names(p["route"], f"products[{i}].route"),
-                        self.number(p.get("share", 1.0), f"products[{i}].share"),
-                    )
-                )
-            kwargs["products"] = tuple(products)
+            kwargs["products"] = self.products(data)
         if "rewards" in data:
             kwargs["rewards"] = Rewards(
                 **{k: self.number(v, f"rewards.{k}") for k, v in data["rewards"].items()}
