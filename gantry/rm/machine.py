@@ -79,68 +79,31 @@ class CellNaming:
         ] + ["error"]
 
 
+class _Guards:
+    """The sympy guards of a cell's machine: a gripper's status and its finished flag."""
+
+    def __init__(self, config: CellConfig) -> None:
+        self.naming = CellNaming(config)
+        self.symbol = {p: sympy.Symbol(p) for p in self.naming.propositions}
+        self.error = self.symbol["error"]
+
+    def status_is(self, g: int, content: int) -> sympy.Basic:
+        return self.symbol[self.naming.proposition(self.naming.kinds[content], g)]
+
+    def finished(self, g: int) -> sympy.Basic:
+        return self.symbol[self.naming.proposition("finished", g)]
+
+
 def cell_machine(config: CellConfig | None = None) -> RewardMachine:
     """The reward machine of ``config``'s cell (see the module docstring)."""
     config = config or CellConfig()
     lay = config.layout
-    naming = CellNaming(config)
+    guards = _Guards(config)
+    naming, status_is = guards.naming, guards.status_is
     n = config.grippers
-    symbol = {p: sympy.Symbol(p) for p in naming.propositions}
-    error = symbol["error"]
-
-    def status_is(g: int, content: int) -> sympy.Basic:
-        return symbol[naming.proposition(naming.kinds[content], g)]
-
-    def finished(g: int) -> sympy.Basic:
-        return symbol[naming.proposition("finished", g)]
-
-    rewards = lay.rewards
     transitions: list[Transition] = []
     for contents in naming.tuples:
-        source = naming.state_name(contents)
-        transitions.append(
-            Transition(
-                source,
-                source,
-                sympy.And(
-                    *(status_is(g, c) for g, c in enumerate(contents)),
-                    *(sympy.Not(finished(g)) for g in range(n)),
-                    sympy.Not(error),
-                ),
-                0,
-            )
-        )
-        for g in range(n):
-            keep_others = [
-                term
-                for o in range(n)
-                if o != g
-                for term in (status_is(o, contents[o]), sympy.Not(finished(o)))
-            ]
-            moves: list[tuple[int, list[sympy.Basic], float]] = []
-            content = contents[g]
-            if content == 0:
-                for new in range(1, len(lay.contents)):
-                    done = lay.contents[new][1]
-                    reward = rewards.load_input if done == 0 else rewards.load_station
-                    moves.append((new, [status_is(g, new)], reward))
-            elif not lay.finished[content]:
-                moves.append((0, [status_is(g, 0), sympy.Not(finished(g))], rewards.unload_station))
-            else:
-                moves.append((0, [status_is(g, 0), finished(g)], rewards.deliver))
-            for new, condition, reward in moves:
-                after = list(contents)
-                after[g] = new
-                transitions.append(
-                    Transition(
-                        source,
-                        naming.state_name(tuple(after)),
-                        sympy.And(*condition, *keep_others, sympy.Not(error)),
-                        _number(reward),
-                    )
-                )
-        transitions.append(Transition(source, "Error", error, 0))
-        transitions.append(Transition(source, "Error", otherwise=True))
+        transitions += _transitions_from(config, guards, contents)
     for contents in naming.tuples:
         transitions.append(
             Transition(
@@ -156,7 +119,7 @@ def cell_machine(config: CellConfig | None = None) -> RewardMachine:
         options = [status_is(g, c) for c in range(len(lay.contents))]
         exactly_one.append(sympy.Or(*options))
         exactly_one += [sympy.Not(sympy.And(a, b)) for a, b in itertools.combinations(options, 2)]
-        exactly_one.append(sympy.Implies(finished(g), status_is(g, 0)))
+        exactly_one.append(sympy.Implies(guards.finished(g), status_is(g, 0)))
     names = list(naming.states)
     if config.name == "thesis" and n == 2 and lay == CellConfig().layout:
         title = THESIS_NAME
@@ -172,6 +135,61 @@ def cell_machine(config: CellConfig | None = None) -> RewardMachine:
         assume=sympy.And(*exactly_one),
         transitions=transitions,
     )
+
+
+def _transitions_from(
+    config: CellConfig, guards: _Guards, contents: tuple[int, ...]
+) -> list[Transition]:
+    """The transitions out of the machine state of the grippers' ``contents``: the
+    self-loop, one per load or unload a gripper can make, and the two into Error."""
+    lay, naming, n = config.layout, guards.naming, config.grippers
+    status_is, finished, error = guards.status_is, guards.finished, guards.error
+    rewards = lay.rewards
+    source = naming.state_name(contents)
+    transitions = [
+        Transition(
+            source,
+            source,
+            sympy.And(
+                *(status_is(g, c) for g, c in enumerate(contents)),
+                *(sympy.Not(finished(g)) for g in range(n)),
+                sympy.Not(error),
+            ),
+            0,
+        )
+    ]
+    for g in range(n):
+        keep_others = [
+            term
+            for o in range(n)
+            if o != g
+            for term in (status_is(o, contents[o]), sympy.Not(finished(o)))
+        ]
+        moves: list[tuple[int, list[sympy.Basic], float]] = []
+        content = contents[g]
+        if content == 0:
+            for new in range(1, len(lay.contents)):
+                done = lay.contents[new][1]
+                reward = rewards.load_input if done == 0 else rewards.load_station
+                moves.append((new, [status_is(g, new)], reward))
+        elif not lay.finished[content]:
+            moves.append((0, [status_is(g, 0), sympy.Not(finished(g))], rewards.unload_station))
+        else:
+            moves.append((0, [status_is(g, 0), finished(g)], rewards.deliver))
+        for new, condition, reward in moves:
+            after = list(contents)
+            after[g] = new
+            transitions.append(
+                Transition(
+                    source,
+                    naming.state_name(tuple(after)),
+                    sympy.And(*condition, *keep_others, sympy.Not(error)),
+                    _number(reward),
+                )
+            )
+    transitions.append(Transition(source, "Error", error, 0))
+    transitions.append(Transition(source, "Error", otherwise=True))
+    return transitions
 
 
 def state_features(config: CellConfig) -> dict[str, list[float]]:
