@@ -4,6 +4,7 @@ experiment code that joins ``gantry``, ``rewardmachines`` and ``rl``."""
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import dataclasses
 import itertools
@@ -153,11 +154,56 @@ def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
 def train_main(argv: Sequence[str] | None = None) -> int:
     parser = train_parser()
     args = parser.parse_args(argv)
-    given = [
-        o
-        for o in RUN_OPTIONS
-        if any(a == o or a.startswith(o + "=") for a in (sys.argv[1:] if argv is None else argv))
-    ]
+    _check_train_args(parser, args, sys.argv[1:] if argv is None else argv)
+    cell: dict[str, str] | None = None
+    if args.cell is not None:
+        try:
+            cell = cell_settings(args.cell)
+        except ConfigError as error:
+            parser.error(f"--cell: {error}")
+    out = Path(args.out)
+    cell_config = run_cell({"cell": cell} if cell else {})
+    config = _train_config(parser, args, cell_config)
+    episodes, actions = config.episodes, config.actions
+    settings = {
+        "approach": args.approach,
+        "preset": args.preset,
+        "crm": args.crm,
+        "learner": args.learner,
+        "minutes": args.minutes,
+        # gantry's own part of the auto rule (gantry.experiments.presets): masks without dead ends
+        "deadlock_guard": args.preset == "auto",
+        "dqn": dataclasses.asdict(config),
+    }
+    if cell is not None:
+        settings["cell"] = cell
+    restart = rewrite = False
+    if args.resume:
+        settings, config, restart, rewrite = _resumed(parser, args, out, episodes, actions)
+    else:
+        _new_run_folder(parser, out)
+        write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
+    if rewrite:
+        write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
+    if restart:
+        for name in (*RUN_FILES[1:], "application_model.npz", "memory_stats.json"):
+            (out / name).unlink(missing_ok=True)
+        print(f"{out} has no checkpoint yet: its run starts again from episode 0")
+    return run_training(
+        out,
+        settings,
+        config,
+        settings.get("minutes"),
+        resume=args.resume and not restart,
+        tensorboard=args.tensorboard,
+    )
+
+
+def _check_train_args(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequence[str]
+) -> None:
+    """The checks of gantry-train's options that argparse cannot make."""
+    given = [o for o in RUN_OPTIONS if any(a == o or a.startswith(o + "=") for a in argv)]
     if args.resume and given:
         parser.error(
             f"--resume continues the run as its settings.json says; {', '.join(given)} "
@@ -175,14 +221,12 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--seed must be non-negative, not {args.seed}")
     if args.tensorboard and (problem := tensorboard_missing()) is not None:
         parser.error(problem)
-    cell: dict[str, str] | None = None
-    if args.cell is not None:
-        try:
-            cell = cell_settings(args.cell)
-        except ConfigError as error:
-            parser.error(f"--cell: {error}")
-    out = Path(args.out)
-    cell_config = run_cell({"cell": cell} if cell else {})
+
+
+def _train_config(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, cell_config: CellConfig
+) -> DQNConfig:
+    """The run's DQNConfig from the preset, the options and the budget."""
     if args.approach != "basic" and not args.resume:
         try:  # a machine too large to generate is refused before a run folder is made
             CellNaming(cell_config)
@@ -213,73 +257,60 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         actions = auto_budget(config)
     open_ended = args.minutes or actions
     episodes = args.episodes if args.episodes is not None else (10**9 if open_ended else 8700)
-    config = dataclasses.replace(config, episodes=episodes, actions=actions)
-    settings = {
-        "approach": args.approach,
-        "preset": args.preset,
-        "crm": args.crm,
-        "learner": args.learner,
-        "minutes": args.minutes,
-        # gantry's own part of the auto rule (gantry.experiments.presets): masks without dead ends
-        "deadlock_guard": args.preset == "auto",
-        "dqn": dataclasses.asdict(config),
-    }
-    if cell is not None:
-        settings["cell"] = cell
-    restart = rewrite = False
-    if args.resume:
-        if not (out / "settings.json").exists():
-            parser.error(f"--resume: {out} holds no run (no settings.json)")
-        # Stopped before its first checkpoint: nothing was kept, so the run starts again.
-        restart = not (out / "checkpoint.pt").exists()
-        try:
-            saved = json.loads((out / "settings.json").read_text())
-            run_cell(saved, str(out / "settings.json"))
-            settings = saved
-            extended = [o for o in BUDGETS if getattr(args, o[2:]) is not None]
-            dqn = dict(saved["dqn"])
-            if extended:  # a new budget replaces the saved one
-                dqn.update(episodes=episodes, actions=actions)
-                settings = {**saved, "minutes": args.minutes, "dqn": dqn}
-                rewrite = True
-            config = DQNConfig(**dqn)
-        except ConfigError as error:
-            parser.error(f"--resume: {error}")
-        except (OSError, ValueError, KeyError, TypeError) as error:
-            parser.error(f"--resume: {out / 'settings.json'} cannot be read: {error}")
-    else:
-        if out.exists() and not out.is_dir():
-            parser.error(f"--out {out} is a file, not a folder")
-        held = [f for f in RUN_FILES if (out / f).exists()]
-        if held:
-            if "checkpoint.pt" in held:
-                hint = "pass --resume to continue it"
-            elif "settings.json" in held:
-                hint = "it has no checkpoint yet: pass --resume to start its run again"
-            else:
-                hint = "it has no settings.json to resume"
-            parser.error(
-                f"{out} holds a run already ({', '.join(held)}); {hint}, or choose another --out"
-            )
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as error:
-            parser.error(f"--out {out}: {error.strerror}")
-        write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
-    if rewrite:
-        write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
-    if restart:
-        for name in (*RUN_FILES[1:], "application_model.npz", "memory_stats.json"):
-            (out / name).unlink(missing_ok=True)
-        print(f"{out} has no checkpoint yet: its run starts again from episode 0")
-    return run_training(
-        out,
-        settings,
-        config,
-        settings.get("minutes"),
-        resume=args.resume and not restart,
-        tensorboard=args.tensorboard,
-    )
+    return dataclasses.replace(config, episodes=episodes, actions=actions)
+
+
+def _resumed(
+    parser: argparse.ArgumentParser,
+    args: argparse.Namespace,
+    out: Path,
+    episodes: int,
+    actions: int,
+) -> tuple[dict[str, Any], DQNConfig, bool, bool]:
+    """The settings and config a resumed run continues with, whether it starts again
+    (no checkpoint yet) and whether its settings.json is rewritten (a new budget)."""
+    if not (out / "settings.json").exists():
+        parser.error(f"--resume: {out} holds no run (no settings.json)")
+    # Stopped before its first checkpoint: nothing was kept, so the run starts again.
+    restart = not (out / "checkpoint.pt").exists()
+    rewrite = False
+    try:
+        saved = json.loads((out / "settings.json").read_text())
+        run_cell(saved, str(out / "settings.json"))
+        settings = saved
+        extended = [o for o in BUDGETS if getattr(args, o[2:]) is not None]
+        dqn = dict(saved["dqn"])
+        if extended:  # a new budget replaces the saved one
+            dqn.update(episodes=episodes, actions=actions)
+            settings = {**saved, "minutes": args.minutes, "dqn": dqn}
+            rewrite = True
+        config = DQNConfig(**dqn)
+    except ConfigError as error:
+        parser.error(f"--resume: {error}")
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        parser.error(f"--resume: {out / 'settings.json'} cannot be read: {error}")
+    return settings, config, restart, rewrite
+
+
+def _new_run_folder(parser: argparse.ArgumentParser, out: Path) -> None:
+    """Make ``out`` for a new run; a folder that holds a run already is refused."""
+    if out.exists() and not out.is_dir():
+        parser.error(f"--out {out} is a file, not a folder")
+    held = [f for f in RUN_FILES if (out / f).exists()]
+    if held:
+        if "checkpoint.pt" in held:
+            hint = "pass --resume to continue it"
+        elif "settings.json" in held:
+            hint = "it has no checkpoint yet: pass --resume to start its run again"
+        else:
+            hint = "it has no settings.json to resume"
+        parser.error(
+            f"{out} holds a run already ({', '.join(held)}); {hint}, or choose another --out"
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        parser.error(f"--out {out}: {error.strerror}")
 
 
 def dqn_overrides(items: Sequence[str]) -> dict[str, Any]:
