@@ -50,7 +50,7 @@ from gantry.sim.policies import evaluated_baselines, paired_baselines
 from gantry.sim.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
 from rl.checkpoint import write_text_atomic
-from rl.dqn import TrainingDiverged, check_config, load_model, override_value
+from rl.dqn import Trainer, TrainingDiverged, check_config, load_model, override_value
 from rl.seeds import episode_seed, episode_seeds
 
 #: What torch.load, pickle and json raise on a truncated, empty or foreign file.
@@ -342,34 +342,7 @@ def run_training(
     ``out``, for ``config.episodes`` or ``minutes``: a progress bar on a terminal, else
     a line every ``every`` episodes (0: neither); with ``tensorboard``, the episodes'
     figures also go to ``out/tensorboard``. Returns the exit code."""
-    from rl.dqn import Trainer
-    from rl.qlearning import TabularTrainer
-
-    cell = run_cell(settings, str(out / "settings.json"))
-    guard = bool(settings.get("deadlock_guard", False))
-    env = make_env(settings["approach"], settings["crm"], cell, config.machine_input, guard)
-    # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval
-    # does, but without its livelock guard: the kept model must be good on its own.
-    review_env = make_env(
-        "basic" if settings["approach"] == "basic" else "adjusted",
-        None,
-        cell,
-        config.machine_input,
-        guard,
-    )
-    kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
-    reference = (
-        greedy_reference(cell, config.review_episodes) if config.select == "evaluate" else None
-    )
-    trainer = kind(
-        env,
-        config,
-        out,
-        probes=probe_inputs(env),
-        review_env=review_env,
-        guide=greedy_guide if config.guide_probability or config.demonstration_weight else None,
-        reference=reference,
-    )
+    trainer = _trainer(out, settings, config)
     if resume:
         try:
             trainer.resume()
@@ -441,6 +414,43 @@ def run_training(
         progress.close()
         if board is not None:
             board.close()
+    return _ending(out, trainer, every)
+
+
+def _trainer(out: Path, settings: dict[str, Any], config: DQNConfig) -> Trainer:
+    """The learner of the run: its environments, probes, review and guide."""
+    from rl.qlearning import TabularTrainer
+
+    cell = run_cell(settings, str(out / "settings.json"))
+    guard = bool(settings.get("deadlock_guard", False))
+    env = make_env(settings["approach"], settings["crm"], cell, config.machine_input, guard)
+    # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval
+    # does, but without its livelock guard: the kept model must be good on its own.
+    review_env = make_env(
+        "basic" if settings["approach"] == "basic" else "adjusted",
+        None,
+        cell,
+        config.machine_input,
+        guard,
+    )
+    kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
+    reference = (
+        greedy_reference(cell, config.review_episodes) if config.select == "evaluate" else None
+    )
+    trainer = kind(
+        env,
+        config,
+        out,
+        probes=probe_inputs(env),
+        review_env=review_env,
+        guide=greedy_guide if config.guide_probability or config.demonstration_weight else None,
+        reference=reference,
+    )
+    return trainer
+
+
+def _ending(out: Path, trainer: Trainer, every: int) -> int:
+    """What a run says when its training stops, and its exit code."""
     if trainer.interrupted:
         # not 0: a script's next step (gantry-eval, a sweep) must not take it for finished
         print(
