@@ -346,6 +346,48 @@ def read_hoa(text: str) -> OmegaAutomaton:
     ``q`` becomes pairs ``(q, marks)``, the marks of the transition it was entered by
     (``()`` for a start state), reachable pairs only, with the same language.
     """
+    parsed, headers = _headers(text)
+    n_states = _single_int(headers, "States", default=None)
+    aps = _aps(headers)
+    aliases = {values[0].text: values[1:] for values in headers.get("Alias", []) if values}
+    alphabet, valuation_of = _alphabet(headers, aps)
+    starts = _starts(headers)
+    all_ids, label_of = _state_ids(parsed, n_states, starts)
+    n_sets = _acceptance_sets(headers)
+    edges = _labelled_edges(parsed, aliases, len(aps), valuation_of, n_sets)
+    states, marks_of, transitions, initial = _automaton_states(
+        parsed, edges, starts, all_ids, label_of
+    )
+    condition = _condition(headers, marks_of, states, n_sets)
+
+    properties = {t.text for values in headers.get("properties", []) for t in values}
+    deterministic = (
+        "deterministic" in properties
+        and len(initial) == 1
+        and all(len(t) <= 1 for row in transitions.values() for t in row.values())
+    )
+    if deterministic:
+        return DeterministicOmegaAutomaton(
+            states=states,
+            alphabet=alphabet,
+            transitions={
+                q: {a: next(iter(t)) for a, t in row.items()} for q, row in transitions.items()
+            },
+            initial=initial[0],
+            condition=condition,
+        )
+    return NondeterministicOmegaAutomaton(
+        states=states,
+        alphabet=alphabet,
+        transitions=transitions,
+        initial=initial,
+        condition=condition,
+    )
+
+
+def _headers(text: str) -> tuple[_Parsed, dict[str, list[list[_Token]]]]:
+    """The parsed text and its headers by name (checked: ``HOA: v1`` first, values
+    where a header needs them)."""
     tokens = _tokenize(text)
     if not tokens:
         raise HOAError("empty input: expected 'HOA: v1'", line=1)
@@ -361,11 +403,14 @@ def read_hoa(text: str) -> OmegaAutomaton:
     if first[0] != "HOA" or [t.text for t in first[1]] != ["v1"]:
         raise HOAError("the first header must be 'HOA: v1'", line=tokens[0].line)
 
-    n_states = _single_int(headers, "States", default=None)
-    aps = _aps(headers)
-    aliases = {values[0].text: values[1:] for values in headers.get("Alias", []) if values}
-    alphabet, valuation_of = _alphabet(headers, aps)
-    starts = _starts(headers)
+    return parsed, headers
+
+
+def _state_ids(
+    parsed: _Parsed, n_states: int | None, starts: list[tuple[int, int]]
+) -> tuple[list[int], dict[int, State]]:
+    """Every state number (each checked against ``States:``) and the state each one
+    becomes: its name where every state is named uniquely, else its number."""
     state_ids = sorted(
         set(parsed.states)
         | {e.source for e in parsed.edges}
@@ -399,8 +444,24 @@ def read_hoa(text: str) -> OmegaAutomaton:
     else:
         label_of = {i: i for i in all_ids}
 
-    n_sets = _acceptance_sets(headers)
-    edges = _labelled_edges(parsed, aliases, len(aps), valuation_of, n_sets)
+    return all_ids, label_of
+
+
+_Table = dict[State, dict[Symbol, set[State]]]
+
+
+def _automaton_states(
+    parsed: _Parsed,
+    edges: list[tuple[int, list[Symbol], int, frozenset[int]]],
+    starts: list[tuple[int, int]],
+    all_ids: list[int],
+    label_of: dict[int, State],
+) -> tuple[
+    list[State], dict[State, frozenset[int]], dict[State, dict[Symbol, set[State]]], list[State]
+]:
+    """The states, their acceptance marks, the transitions and the start states:
+    marks kept on states where each state's outgoing transitions agree, else states
+    paired with the marks they were entered by (see :func:`read_hoa`)."""
     out_marks: dict[int, set[frozenset[int]]] = {}
     for source, _symbols, _target, marks in edges:
         out_marks.setdefault(source, set()).add(marks)
@@ -449,31 +510,7 @@ def read_hoa(text: str) -> OmegaAutomaton:
                     todo.append((target, marks))
         states = list(transitions)
         marks_of = {pair: frozenset(pair[1]) for pair in states}  # type: ignore[index]
-    condition = _condition(headers, marks_of, states, n_sets)
-
-    properties = {t.text for values in headers.get("properties", []) for t in values}
-    deterministic = (
-        "deterministic" in properties
-        and len(initial) == 1
-        and all(len(t) <= 1 for row in transitions.values() for t in row.values())
-    )
-    if deterministic:
-        return DeterministicOmegaAutomaton(
-            states=states,
-            alphabet=alphabet,
-            transitions={
-                q: {a: next(iter(t)) for a, t in row.items()} for q, row in transitions.items()
-            },
-            initial=initial[0],
-            condition=condition,
-        )
-    return NondeterministicOmegaAutomaton(
-        states=states,
-        alphabet=alphabet,
-        transitions=transitions,
-        initial=initial,
-        condition=condition,
-    )
+    return states, marks_of, transitions, initial
 
 
 #: Headers that must have a value, and what to say when one has none.
