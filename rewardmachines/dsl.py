@@ -10,6 +10,7 @@ import functools
 import math
 import re
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -188,6 +189,20 @@ def _expected(names: Iterable[object]) -> str:
     return " or ".join(shown)
 
 
+@dataclass
+class _Declarations:
+    """What a .rm file declares, with the tokens that errors point at."""
+
+    name: str | None = None
+    declared_props: list[str] | None = None
+    declared_states: list[str] | None = None
+    initial: tuple[str, Token] | None = None
+    terminal: list[tuple[str, Token]] = field(default_factory=list)
+    accepting: list[list[tuple[str, Token]]] = field(default_factory=list)
+    assumes: list[_Formula] = field(default_factory=list)
+    arrows: list[tuple[Tree[Token], bool]] = field(default_factory=list)
+
+
 class _Builder:
     def __init__(
         self, path: str, located: Callable[[str, int | None, int | None], DSLError]
@@ -198,16 +213,32 @@ class _Builder:
         return self.located(message, token.line, token.column)
 
     def build(self, tree: Tree[Token]) -> RewardMachine:
-        name: str | None = None
-        declared_props: list[str] | None = None
-        declared_states: list[str] | None = None
-        initial: tuple[str, Token] | None = None
-        terminal: list[tuple[str, Token]] = []
-        accepting: list[list[tuple[str, Token]]] = []
-        assumes: list[_Formula] = []
-        arrows: list[tuple[Tree[Token], bool]] = []
-        seen_decl: dict[str, Token] = {}
+        d = self.declarations(tree)
+        if d.initial is None:
+            raise self.located("missing 'initial' declaration", 1, 1)
+        initial, terminal, accepting, assumes = d.initial, d.terminal, d.accepting, d.assumes
+        name = d.name
+        states, propositions = self.names(d, initial)
+        terminal_names = {s for s, _ in terminal}
+        transitions = self.transitions(d.arrows, terminal_names)
+        try:
+            return RewardMachine(
+                name=name,
+                states=states,
+                propositions=propositions,
+                initial=initial[0],
+                terminal=terminal_names,
+                accepting=[[s for s, _ in group] for group in accepting],
+                assume=sympy.And(*(a.expr for a in assumes)),  # And() is true
+                transitions=transitions,
+            )
+        except RewardMachineError as error:
+            raise DSLError(str(error), path=self.path) from None
 
+    def declarations(self, tree: Tree[Token]) -> _Declarations:
+        """The file's declarations and arrows, each declaration at most once."""
+        d = _Declarations()
+        seen_decl: dict[str, Token] = {}
         for item in tree.children:
             assert isinstance(item, Tree)
             kind = str(item.data)
@@ -222,36 +253,37 @@ class _Builder:
                     )
                 seen_decl[kind] = first
             if kind == "name_decl":
-                name = _unquote(_tokens(item)[1])
+                d.name = _unquote(_tokens(item)[1])
             elif kind == "props_decl":
-                declared_props = []
+                d.declared_props = []
                 for tok in _tokens(item)[1:]:
-                    if str(tok) in declared_props:
+                    if str(tok) in d.declared_props:
                         raise self.error(f"proposition {str(tok)!r} is declared twice", tok)
-                    declared_props.append(str(tok))
+                    d.declared_props.append(str(tok))
             elif kind == "states_decl":
-                declared_states = []
+                d.declared_states = []
                 for state, tok in self.states(item):
-                    if state in declared_states:
+                    if state in d.declared_states:
                         raise self.error(f"state {state!r} is declared twice", tok)
-                    declared_states.append(state)
+                    d.declared_states.append(state)
             elif kind == "initial_decl":
-                initial = self.states(item)[0]
+                d.initial = self.states(item)[0]
             elif kind == "terminal_decl":
-                terminal.extend(self.states(item))
+                d.terminal.extend(self.states(item))
             elif kind == "accept_decl":
                 for state_set in item.children:
                     assert isinstance(state_set, Tree)
-                    accepting.append(self.states(state_set))
+                    d.accepting.append(self.states(state_set))
             elif kind == "assume_decl":
-                assumes.append(item.children[1])  # type: ignore[arg-type]  # built formula
+                d.assumes.append(item.children[1])  # type: ignore[arg-type]  # built formula
             else:
-                arrows.append((item, kind == "forwarding"))
+                d.arrows.append((item, kind == "forwarding"))
+        return d
 
-        if initial is None:
-            raise self.located("missing 'initial' declaration", 1, 1)
-
-        # States and propositions: declared, or else in order of first use.
+    def names(self, d: _Declarations, initial: tuple[str, Token]) -> tuple[list[str], list[str]]:
+        """The states and propositions: declared, or else in order of first use."""
+        declared_states, declared_props = d.declared_states, d.declared_props
+        terminal, accepting, arrows, assumes = d.terminal, d.accepting, d.arrows, d.assumes
         state_uses: list[tuple[str, Token]] = [initial, *terminal]
         for group in accepting:
             state_uses.extend(group)
@@ -277,8 +309,13 @@ class _Builder:
                         f"unknown proposition {str(tok)!r} (not in 'propositions')", tok
                     )
                 propositions.append(str(tok))
+        return states, propositions
 
-        terminal_names = {s for s, _ in terminal}
+    def transitions(
+        self, arrows: list[tuple[Tree[Token], bool]], terminal_names: set[str]
+    ) -> list[Transition]:
+        """The arrows as transitions (δ_u out of non-terminal states, δ_f out of
+        terminal ones, at most one 'else' each)."""
         transitions: list[Transition] = []
         has_else: set[tuple[str, bool]] = set()
         for arrow, forwarding in arrows:
@@ -323,19 +360,7 @@ class _Builder:
                     source, target, guard, reward, forwarding=forwarding, otherwise=otherwise
                 )
             )
-        try:
-            return RewardMachine(
-                name=name,
-                states=states,
-                propositions=propositions,
-                initial=initial[0],
-                terminal=terminal_names,
-                accepting=[[s for s, _ in group] for group in accepting],
-                assume=sympy.And(*(a.expr for a in assumes)),  # And() is true
-                transitions=transitions,
-            )
-        except RewardMachineError as error:
-            raise DSLError(str(error), path=self.path) from None
+        return transitions
 
     def states(self, node: Tree[Token]) -> list[tuple[str, Token]]:
         found = []
