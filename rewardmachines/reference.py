@@ -55,61 +55,58 @@ def _strip_comment(line: str) -> str:
     return line.rstrip()
 
 
-def read_reference(text: str, *, path: str = "<string>", name: str | None = None) -> RewardMachine:
-    """Parse the reference format into an (episodic) :class:`RewardMachine`."""
-    # split at "\n" only, as line numbers are counted (see rewardmachines.dsl)
-    raw = [line.removesuffix("\r") for line in text.split("\n")]
-    numbered = [(i + 1, _strip_comment(line)) for i, line in enumerate(raw)]
-    numbered = [(n, line.strip()) for n, line in numbered if line.strip()]
+class _Lines:
+    """The file's lines, for errors that point into them."""
 
-    def fail(message: str, line: int, column: int = 1) -> DSLError:
-        return DSLError(message, path=path, line=line, column=column, source_line=raw[line - 1])
+    def __init__(self, text: str, path: str) -> None:
+        # split at "\n" only, as line numbers are counted (see rewardmachines.dsl)
+        self.raw = [line.removesuffix("\r") for line in text.split("\n")]
+        numbered = [(i + 1, _strip_comment(line)) for i, line in enumerate(self.raw)]
+        self.numbered = [(n, line.strip()) for n, line in numbered if line.strip()]
+        self.path = path
 
-    if len(numbered) < 2:
-        raise DSLError(
-            "expected the initial state and the list of terminal states", path=path, line=1
+    def fail(self, message: str, line: int, column: int = 1) -> DSLError:
+        return DSLError(
+            message, path=self.path, line=line, column=column, source_line=self.raw[line - 1]
         )
-    (first_no, first), (second_no, second) = numbered[0], numbered[1]
-    if not _INT.fullmatch(first):
-        raise fail(f"the initial state must be an integer, not {first!r}", first_no)
-    if not _LIST.fullmatch(second):
-        raise fail(f"expected a list of terminal states like [2, 3], not {second!r}", second_no)
 
-    def state_number(digits: str, line: int) -> int:
+    def indent(self, line: int) -> int:
+        return len(self.raw[line - 1]) - len(self.raw[line - 1].lstrip())
+
+    def state_number(self, digits: str, line: int) -> int:
         if len(digits.lstrip("-")) > MAX_STATE_DIGITS:
-            raise fail(
+            raise self.fail(
                 f"a state number of {len(digits.lstrip('-'))} digits; at most "
                 f"{MAX_STATE_DIGITS} are read",
                 line,
-                raw[line - 1].find(digits) + 1,
+                self.raw[line - 1].find(digits) + 1,
             )
         return int(digits)
 
-    terminal = {state_number(x, second_no) for x in _INT.findall(second)}
-    initial = state_number(first, first_no)
-    mentioned: set[int] = {initial} | terminal
-    transitions: list[Transition] = []
-    line_of: dict[tuple[int, int], int] = {}
-    for number, line in numbered[2:]:
+    def edge(self, number: int, line: str) -> tuple[int, int, re.Match[str], float]:
+        """An edge line's states, its match and its reward (checked)."""
         match = _EDGE.fullmatch(line)
         if match is None:
-            raise fail("expected (u1, u2, 'formula', ConstantRewardFunction(r))", number)
-        u1, u2 = state_number(match.group(1), number), state_number(match.group(2), number)
-        mentioned |= {u1, u2}
+            raise self.fail("expected (u1, u2, 'formula', ConstantRewardFunction(r))", number)
+        u1 = self.state_number(match.group(1), number)
+        u2 = self.state_number(match.group(2), number)
         if match.group("fn") != "ConstantRewardFunction":
-            raise fail(
+            raise self.fail(
                 f"reward function {match.group('fn')}() is not supported "
                 "(only ConstantRewardFunction)",
                 number,
-                match.start("fn") + 1 + (len(raw[number - 1]) - len(raw[number - 1].lstrip())),
+                match.start("fn") + 1 + self.indent(number),
             )
         args = match.group("args").strip()
         if not _NUMBER.fullmatch(args):
-            raise fail(f"ConstantRewardFunction needs one number, not {args!r}", number)
+            raise self.fail(f"ConstantRewardFunction needs one number, not {args!r}", number)
         if not math.isfinite(float(args)):
-            raise fail(f"the reward {args[:20]}... is too large for a float", number)
-        if u1 in terminal:
-            continue  # the reference loader skips transitions out of terminal states
+            raise self.fail(f"the reward {args[:20]}... is too large for a float", number)
+        return u1, u2, match, float(args)
+
+    def guard(self, number: int, match: re.Match[str]) -> sympy.Basic:
+        """The edge's formula; the reference code reads the atoms True and False as
+        constants."""
         formula_text = match.group("formula").strip()
         try:
             guard = (
@@ -117,13 +114,40 @@ def read_reference(text: str, *, path: str = "<string>", name: str | None = None
                 if formula_text == "True"
                 else sympy.false
                 if formula_text == "False"
-                else parse_formula(formula_text, path=path)
+                else parse_formula(formula_text, path=self.path)
             )
         except DSLError as error:
-            offset = match.start("formula") + (len(raw[number - 1]) - len(raw[number - 1].lstrip()))
-            raise fail(error.message, number, offset + (error.column or 1)) from None
-        # the reference code evaluates the atoms True and False as constants
-        guard = guard.subs({sympy.Symbol("True"): sympy.true, sympy.Symbol("False"): sympy.false})
+            offset = match.start("formula") + self.indent(number)
+            raise self.fail(error.message, number, offset + (error.column or 1)) from None
+        return guard.subs({sympy.Symbol("True"): sympy.true, sympy.Symbol("False"): sympy.false})
+
+
+def read_reference(text: str, *, path: str = "<string>", name: str | None = None) -> RewardMachine:
+    """Parse the reference format into an (episodic) :class:`RewardMachine`."""
+    lines = _Lines(text, path)
+    numbered = lines.numbered
+    if len(numbered) < 2:
+        raise DSLError(
+            "expected the initial state and the list of terminal states", path=path, line=1
+        )
+    (first_no, first), (second_no, second) = numbered[0], numbered[1]
+    if not _INT.fullmatch(first):
+        raise lines.fail(f"the initial state must be an integer, not {first!r}", first_no)
+    if not _LIST.fullmatch(second):
+        raise lines.fail(
+            f"expected a list of terminal states like [2, 3], not {second!r}", second_no
+        )
+    terminal = {lines.state_number(x, second_no) for x in _INT.findall(second)}
+    initial = lines.state_number(first, first_no)
+    mentioned: set[int] = {initial} | terminal
+    transitions: list[Transition] = []
+    line_of: dict[tuple[int, int], int] = {}
+    for number, line in numbered[2:]:
+        u1, u2, match, reward = lines.edge(number, line)
+        mentioned |= {u1, u2}
+        if u1 in terminal:
+            continue  # the reference loader skips transitions out of terminal states
+        guard = lines.guard(number, match)
         if (u1, u2) in line_of:
             warnings.warn(
                 f"{path}:{number}: transition ({u1}, {u2}) is given again (first on line "
@@ -134,7 +158,7 @@ def read_reference(text: str, *, path: str = "<string>", name: str | None = None
             )
             transitions = [t for t in transitions if (t.source, t.target) != (str(u1), str(u2))]
         line_of[(u1, u2)] = number
-        transitions.append(Transition(str(u1), str(u2), guard, float(args)))
+        transitions.append(Transition(str(u1), str(u2), guard, reward))
     states = [str(u) for u in sorted(mentioned)]
     propositions: list[str] = sorted(set().union(*(propositions_of(t.guard) for t in transitions)))
     try:
