@@ -235,6 +235,26 @@ def q_network(inputs: int, outputs: int, config: DQNConfig) -> Any:
     return nn.Sequential(*layers)
 
 
+def _prepare_env(env: gym.Env[Any, int], config: DQNConfig) -> None:
+    """Check that ``env`` gives what ``config`` asks for (machine inputs, sampled
+    counterfactuals, action masks) and set it up for them."""
+    encoded = env.encoded if isinstance(env, RewardMachineEnv) else None
+    if config.machine_input != "one-hot" and encoded != config.machine_input:
+        raise ValueError(
+            f"machine_input={config.machine_input!r} needs a RewardMachineEnv with state_features"
+        )
+    if config.machine_input == "one-hot" and encoded not in (None, "one-hot"):
+        raise ValueError("the env encodes machine states by features: machine_input='features'")
+    if config.crm_samples:
+        if not isinstance(env, RewardMachineEnv):
+            raise ValueError("crm_samples needs a reward machine: not the basic approach")
+        env.sample_counterfactuals(config.crm_samples)
+    if isinstance(env, RewardMachineEnv):
+        if config.act_mask and env.action_mask_of is None:
+            raise ValueError("act_mask needs a RewardMachineEnv with action_mask_of")
+        env.record_masks(config.act_mask)
+
+
 class Trainer:
     """Holds everything a run needs, so that it can be checkpointed and resumed."""
 
@@ -267,22 +287,7 @@ class Trainer:
         if (config.guide_probability or config.demonstration_weight) and guide is None:
             raise ValueError("guide_probability or demonstration_weight > 0 needs a guide policy")
         self.guide = guide
-        encoded = env.encoded if isinstance(env, RewardMachineEnv) else None
-        if config.machine_input != "one-hot" and encoded != config.machine_input:
-            raise ValueError(
-                f"machine_input={config.machine_input!r} needs a RewardMachineEnv with "
-                "state_features"
-            )
-        if config.machine_input == "one-hot" and encoded not in (None, "one-hot"):
-            raise ValueError("the env encodes machine states by features: machine_input='features'")
-        if config.crm_samples:
-            if not isinstance(env, RewardMachineEnv):
-                raise ValueError("crm_samples needs a reward machine: not the basic approach")
-            env.sample_counterfactuals(config.crm_samples)
-        if isinstance(env, RewardMachineEnv):
-            if config.act_mask and env.action_mask_of is None:
-                raise ValueError("act_mask needs a RewardMachineEnv with action_mask_of")
-            env.record_masks(config.act_mask)
+        _prepare_env(env, config)
         self.rng = random.Random(config.seed)
         self.np_rng = np.random.default_rng(config.seed)
         space = env.observation_space
@@ -296,6 +301,31 @@ class Trainer:
                 raise ValueError(
                     f"probe {name!r}: shape {x.shape}, the network takes ({self.input_size},)"
                 )
+        self._machine_inputs(env, config)
+        self._build_learner()
+        self.epsilon = config.epsilon_start
+        self.episode = 0
+        self.actions_total = 0
+        self.gradient_steps = 0
+        self.review: list[float] = []  # throughputs since the last target update
+        self.application_score = -float("inf")
+        self.first_failure_episode: int | None = None
+        self.first_fill_recorded = False
+        self.stop_requested = False
+        self.interrupted = False  # stopped by a signal, not by its budget
+        self._review_seeds = review_seeds(config.review_episodes)
+        if reference is not None and len(reference) != len(self._review_seeds):
+            raise ValueError(
+                f"reference: {len(reference)} throughputs for {len(self._review_seeds)} "
+                "review episodes"
+            )
+        self.reference = None if reference is None else [float(x) for x in reference]
+        #: The kept model's review against the reference (see :meth:`selection`).
+        self.kept: dict[str, Any] | None = None
+
+    def _machine_inputs(self, env: gym.Env[Any, int], config: DQNConfig) -> None:
+        """The input columns of the environment and the machine, the machine states'
+        input rows and their shaping potentials."""
         # The memory statistics group inputs by their environment part.
         self.env_columns = self.input_size
         self.machine_columns = 0
@@ -318,26 +348,6 @@ class Trainer:
                 raise ValueError("reward shaping needs a reward machine: not the basic approach")
             phi = potentials(env.machine, config.shaping_gamma)
             self._phi[:-1] = [phi[u] for u in env.machine_states]
-        self._build_learner()
-        self.epsilon = config.epsilon_start
-        self.episode = 0
-        self.actions_total = 0
-        self.gradient_steps = 0
-        self.review: list[float] = []  # throughputs since the last target update
-        self.application_score = -float("inf")
-        self.first_failure_episode: int | None = None
-        self.first_fill_recorded = False
-        self.stop_requested = False
-        self.interrupted = False  # stopped by a signal, not by its budget
-        self._review_seeds = review_seeds(config.review_episodes)
-        if reference is not None and len(reference) != len(self._review_seeds):
-            raise ValueError(
-                f"reference: {len(reference)} throughputs for {len(self._review_seeds)} "
-                "review episodes"
-            )
-        self.reference = None if reference is None else [float(x) for x in reference]
-        #: The kept model's review against the reference (see :meth:`selection`).
-        self.kept: dict[str, Any] | None = None
 
     # ------------------------------------------------------------------ the learner
     # What a learner other than the DQN (rl.qlearning.TabularTrainer) replaces.
@@ -649,31 +659,7 @@ class Trainer:
         self.review.append(score)
         if self.memory_fills > 0 and c.epsilon_decay_actions == 0:
             self.epsilon = max(c.min_epsilon, self.epsilon * c.epsilon_decay)
-        app_updated = False
-        review_score: float | None = None
-        if (self.episode + 1) % c.target_update_episodes == 0:
-            self.update_target()
-            if c.select == "review":
-                review_score = float(np.mean(self.review))
-            self.review = []
-        paired: dict[str, Any] | None = None
-        selection_score = review_score
-        if c.select == "evaluate" and (self.episode + 1) % c.select_every == 0:
-            scores = self.review_throughputs()
-            review_score = selection_score = float(np.mean(scores))
-            if self.reference is not None:
-                # paired against the reference, a model is kept by the lower end of its
-                # difference (mean - 2 se): one that collapses on some episodes loses
-                paired = paired_difference(scores, self.reference)
-                selection_score = paired["difference"] - 2 * paired["standard_error"]
-        if selection_score is not None and selection_score > self.application_score:
-            self.keep_application()
-            self.application_score, app_updated = selection_score, True
-            self.kept = {
-                "kept_episode": self.episode,
-                "kept_actions": self.actions_total,
-                **(paired or {}),
-            }
+        app_updated, review_score, paired = self._review_and_select()
         record: dict[str, Any] = {
             "episode": self.episode,
             "throughput": score,
@@ -705,6 +691,38 @@ class Trainer:
             self.first_fill_recorded = True
         self.episode += 1
         return record
+
+    def _review_and_select(self) -> tuple[bool, float | None, dict[str, Any] | None]:
+        """At the episode's end: the target update and the thesis's review, or the review
+        episodes; the application model kept where the review beats the best so far.
+        Returns (kept now, the review's throughput, the paired review)."""
+        c = self.config
+        app_updated = False
+        review_score: float | None = None
+        if (self.episode + 1) % c.target_update_episodes == 0:
+            self.update_target()
+            if c.select == "review":
+                review_score = float(np.mean(self.review))
+            self.review = []
+        paired: dict[str, Any] | None = None
+        selection_score = review_score
+        if c.select == "evaluate" and (self.episode + 1) % c.select_every == 0:
+            scores = self.review_throughputs()
+            review_score = selection_score = float(np.mean(scores))
+            if self.reference is not None:
+                # paired against the reference, a model is kept by the lower end of its
+                # difference (mean - 2 se): one that collapses on some episodes loses
+                paired = paired_difference(scores, self.reference)
+                selection_score = paired["difference"] - 2 * paired["standard_error"]
+        if selection_score is not None and selection_score > self.application_score:
+            self.keep_application()
+            self.application_score, app_updated = selection_score, True
+            self.kept = {
+                "kept_episode": self.episode,
+                "kept_actions": self.actions_total,
+                **(paired or {}),
+            }
+        return app_updated, review_score, paired
 
     def probe_values(self) -> dict[str, list[float]]:
         """The Q-network's values of every action in each probe state."""
