@@ -93,68 +93,15 @@ def _step(
         return None, neutral
     root = _thaw(tree)
     old = set(_names(root))
-    fresh = max(old) + 1
-
-    def branch(node: _Node) -> None:
-        nonlocal fresh
-        for c in node.children:
-            branch(c)
-        part = node.label & accepting
-        if part:
-            node.children.append(_Node(fresh, set(part), []))
-            fresh += 1
-
-    def advance(node: _Node) -> None:
-        node.label = {r for q in node.label for r in successors.get(q, {}).get(symbol, ())}
-        for c in node.children:
-            advance(c)
-
     removed: list[int] = []
-
-    def restrict(node: _Node, allowed: set[State]) -> None:
-        node.label &= allowed
-        for c in node.children:
-            restrict(c, node.label)
-
-    def merge(node: _Node) -> None:
-        seen: set[State] = set()
-        for c in node.children:
-            restrict(c, c.label - seen)
-            seen |= c.label
-            merge(c)
-
-    def prune(node: _Node) -> None:
-        kept = []
-        for c in node.children:
-            if c.label:
-                prune(c)
-                kept.append(c)
-            else:
-                removed.extend(_names(c))
-        node.children = kept
-
-    def collapse(node: _Node) -> None:
-        if node.children and set().union(*(c.label for c in node.children)) == node.label:
-            for c in node.children:
-                removed.extend(_names(c))
-            node.children = []
-            node.flash = True
-            return
-        for c in node.children:
-            collapse(c)
-
-    branch(root)
-    advance(root)
-    merge(root)
+    _branch(root, accepting, max(old) + 1)
+    _advance(root, successors, symbol)
+    _merge(root)
     if not root.label:
         return None, 1  # the rejecting sink; an odd priority that outranks all others
-    prune(root)
-    collapse(root)
-
-    def flashed(node: _Node) -> list[int]:
-        return ([node.name] if node.flash else []) + [m for c in node.children for m in flashed(c)]
-
-    f = min(flashed(root), default=None)
+    _prune(root, removed)
+    _collapse(root, removed)
+    f = min(_flashed(root), default=None)
     e = min((m for m in removed if m in old), default=None)
     if f is not None and (e is None or f < e):
         priority = 2 * f
@@ -164,6 +111,70 @@ def _step(
         priority = neutral
     rename = {m: i + 1 for i, m in enumerate(sorted(_names(root)))}
     return _freeze(root, rename), priority
+
+
+# Safra's steps on a thawed tree, in the order _step takes them.
+
+
+def _branch(node: _Node, accepting: frozenset[State], fresh: int) -> int:
+    """A new youngest child with the accepting part of each label; the next free name."""
+    for c in node.children:
+        fresh = _branch(c, accepting, fresh)
+    part = node.label & accepting
+    if part:
+        node.children.append(_Node(fresh, set(part), []))
+        fresh += 1
+    return fresh
+
+
+def _advance(
+    node: _Node, successors: Mapping[State, Mapping[Symbol, frozenset[State]]], symbol: Symbol
+) -> None:
+    node.label = {r for q in node.label for r in successors.get(q, {}).get(symbol, ())}
+    for c in node.children:
+        _advance(c, successors, symbol)
+
+
+def _restrict(node: _Node, allowed: set[State]) -> None:
+    node.label &= allowed
+    for c in node.children:
+        _restrict(c, node.label)
+
+
+def _merge(node: _Node) -> None:
+    """A state stays only in the oldest sibling that holds it."""
+    seen: set[State] = set()
+    for c in node.children:
+        _restrict(c, c.label - seen)
+        seen |= c.label
+        _merge(c)
+
+
+def _prune(node: _Node, removed: list[int]) -> None:
+    kept = []
+    for c in node.children:
+        if c.label:
+            _prune(c, removed)
+            kept.append(c)
+        else:
+            removed.extend(_names(c))
+    node.children = kept
+
+
+def _collapse(node: _Node, removed: list[int]) -> None:
+    """Where the children's labels cover the parent's, they go and the parent flashes."""
+    if node.children and set().union(*(c.label for c in node.children)) == node.label:
+        for c in node.children:
+            removed.extend(_names(c))
+        node.children = []
+        node.flash = True
+        return
+    for c in node.children:
+        _collapse(c, removed)
+
+
+def _flashed(node: _Node) -> list[int]:
+    return ([node.name] if node.flash else []) + [m for c in node.children for m in _flashed(c)]
 
 
 def degeneralise(automaton: NondeterministicOmegaAutomaton) -> NondeterministicOmegaAutomaton:
