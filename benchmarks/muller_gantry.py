@@ -26,10 +26,11 @@ from typing import Any
 
 import gymnasium as gym
 
+from gantry.experiments.presets import FAST
 from gantry.experiments.training import make_env
 from gantry.sim.config import CellConfig
 from gantry.sim.evaluation import Baseline, play
-from rl.dqn import FAST, Trainer
+from rl.dqn import Trainer
 from rl.seeds import episode_seed
 from rl.wrapper import RewardMachineEnv
 

@@ -16,10 +16,10 @@ import statistics
 from pathlib import Path
 from typing import Any
 
+from gantry.experiments.presets import FAST
 from gantry.experiments.training import TABULAR, LearnedPolicy, run_training
 from gantry.sim.config import CellConfig
 from gantry.sim.evaluation import play
-from rl.dqn import FAST
 from rl.seeds import episode_seeds
 
 #: The first sweep: the candidates around the starting point FAST.

@@ -33,11 +33,6 @@ from rl.shaping import potentials
 from rl.wrapper import RewardMachineEnv
 
 Approach = Literal["adjusted", "original", "basic"]
-PRESETS: dict[str, tuple[str, ...]] = {
-    "adjusted": ("thesis", "fast"),
-    "original": ("thesis", "origRM1", "origRM2"),
-    "basic": ("thesis", "basicModel2"),
-}
 
 
 #: Checkpoints hold flat numpy parameters since the numpy train step (format 2).
@@ -50,7 +45,8 @@ class TrainingDiverged(RLError, RuntimeError):
 
 @dataclass(frozen=True)
 class DQNConfig:
-    """Training parameters; the presets give the thesis's values (Tables 9.4, 9.7, 9.11)."""
+    """Training parameters; the defaults are the thesis's adjusted approach's (Table 9.4);
+    the gantry experiments' presets are in :mod:`gantry.experiments.presets`."""
 
     approach: Approach = "adjusted"
     episodes: int = 100
@@ -143,36 +139,6 @@ class DQNConfig:
         """Whether the agent acts only among ``info["action_mask"]``: the basic
         approach by ``mask``, the reward-machine approaches by ``act_mask``."""
         return self.mask != "none" if self.approach == "basic" else self.act_mask
-
-    @staticmethod
-    def preset(approach: Approach, variant: str = "thesis") -> DQNConfig:
-        """``adjusted`` (variant ``fast``: learns within minutes, see docs/results.md);
-        ``original`` (``origRM1``: decay 0.999, the default; ``origRM2``: 0.998);
-        ``basic`` (``basicModel2``: the adjusted approach's parameters, no mask)."""
-        if approach not in PRESETS:
-            raise ValueError(f"unknown approach {approach!r}; choose from {', '.join(PRESETS)}")
-        if variant not in PRESETS[approach]:
-            raise ValueError(
-                f"preset {variant!r} is not one of the {approach} approach's: "
-                f"{', '.join(PRESETS[approach])}"
-            )
-        if approach == "adjusted":
-            if variant == "fast":
-                return FAST
-            return DQNConfig(approach="adjusted")
-        if approach == "original":
-            decay = 0.998 if variant == "origRM2" else 0.999
-            return DQNConfig(approach="original", epsilon_decay=decay)
-        if variant == "basicModel2":
-            return DQNConfig(approach="basic", mask="none")
-        return DQNConfig(
-            approach="basic",
-            memory_size=50_000,
-            batch_size=64,
-            epsilon_decay=0.9995,
-            target_update_episodes=10,
-            mask="multiply",
-        )
 
 
 #: What a run fixes itself and an override may not set.
@@ -937,17 +903,3 @@ def load_model(path: str | Path, inputs: int, outputs: int, config: DQNConfig) -
     net = MLP(layout(inputs, outputs, config))
     net.load_state_dict(load(path))
     return net
-
-
-#: ``--preset fast`` of the adjusted approach: chosen by the sweep in docs/results.md
-#: ("A preset that learns quickly") on review episodes, never on validation episodes.
-FAST = DQNConfig(
-    approach="adjusted",
-    memory_size=50_000,
-    min_replay=2_000,
-    epsilon_decay_actions=30_000,
-    double_dqn=True,
-    select="evaluate",
-    select_every=10,
-    review_episodes=5,
-)

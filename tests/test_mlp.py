@@ -7,6 +7,7 @@ import pytest
 import torch
 from numpy.typing import NDArray
 
+from gantry.experiments.presets import thesis_preset
 from rl import DQNConfig
 from rl.dqn import layout
 from rl.mlp import Adam, Gradients, init_like_torch, masked_max
@@ -166,7 +167,7 @@ def test_basic_model2_has_no_mask_anywhere(tmp_path: Any) -> None:
     from rl.dqn import Trainer
     from tests.test_rl import read_metrics, small_config
 
-    config = DQNConfig.preset("basic", "basicModel2")
+    config = thesis_preset("basic", "basicModel2")
     assert config.mask == "none"
     small = small_config(approach="basic", mask="none", episodes=1)
     Trainer(gym.make("gantry/Cell-v0"), small, tmp_path).train()

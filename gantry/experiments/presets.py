@@ -46,9 +46,59 @@ from gantry.sim.config import CellConfig
 from gantry.sim.env import GantryEnv
 from gantry.sim.evaluation import Baseline, cell_of, play
 from gantry.sim.policies import GreedyPolicy
-from rl.dqn import FAST, PRESETS, DQNConfig, review_seeds
+from rl.dqn import Approach, DQNConfig, review_seeds
 
-#: Each approach's presets: rl's thesis presets and ``auto``.
+#: Each approach's presets from the thesis (and ``fast``, found here).
+PRESETS: dict[str, tuple[str, ...]] = {
+    "adjusted": ("thesis", "fast"),
+    "original": ("thesis", "origRM1", "origRM2"),
+    "basic": ("thesis", "basicModel2"),
+}
+#: ``--preset fast`` of the adjusted approach: chosen by the sweep in docs/results.md
+#: ("A preset that learns quickly") on review episodes, never on validation episodes.
+FAST = DQNConfig(
+    approach="adjusted",
+    memory_size=50_000,
+    min_replay=2_000,
+    epsilon_decay_actions=30_000,
+    double_dqn=True,
+    select="evaluate",
+    select_every=10,
+    review_episodes=5,
+)
+
+
+def thesis_preset(approach: Approach, variant: str = "thesis") -> DQNConfig:
+    """``adjusted`` (variant ``fast``: learns within minutes, see docs/results.md);
+    ``original`` (``origRM1``: decay 0.999, the default; ``origRM2``: 0.998);
+    ``basic`` (``basicModel2``: the adjusted approach's parameters, no mask)."""
+    if approach not in PRESETS:
+        raise ValueError(f"unknown approach {approach!r}; choose from {', '.join(PRESETS)}")
+    if variant not in PRESETS[approach]:
+        raise ValueError(
+            f"preset {variant!r} is not one of the {approach} approach's: "
+            f"{', '.join(PRESETS[approach])}"
+        )
+    if approach == "adjusted":
+        if variant == "fast":
+            return FAST
+        return DQNConfig(approach="adjusted")
+    if approach == "original":
+        decay = 0.998 if variant == "origRM2" else 0.999
+        return DQNConfig(approach="original", epsilon_decay=decay)
+    if variant == "basicModel2":
+        return DQNConfig(approach="basic", mask="none")
+    return DQNConfig(
+        approach="basic",
+        memory_size=50_000,
+        batch_size=64,
+        epsilon_decay=0.9995,
+        target_update_episodes=10,
+        mask="multiply",
+    )
+
+
+#: Each approach's presets: the thesis's and ``auto``.
 PRESET_NAMES: dict[str, tuple[str, ...]] = {a: (*p, "auto") for a, p in PRESETS.items()}
 #: The fast preset's exploration on the thesis's cell, in actions.
 BASE_EXPLORATION = 30_000

@@ -28,6 +28,7 @@ from gantry.experiments.presets import (
     check_preset,
     greedy_guide,
     greedy_reference,
+    thesis_preset,
 )
 from gantry.rm.counterfactual import GantryCounterfactuals
 from gantry.rm.labelling import GantryLabelling
@@ -237,7 +238,7 @@ def _train_config(
             parser.error("--preset auto is for --learner dqn")
         preset = auto_config(args.approach, cell_config)
     else:
-        preset = DQNConfig.preset(args.approach, "thesis" if args.resume else args.preset)
+        preset = thesis_preset(args.approach, "thesis" if args.resume else args.preset)
     if args.learner == "tabular":
         if args.double_dqn:
             parser.error("--double-dqn is for --learner dqn")
@@ -352,13 +353,8 @@ def run_training(
     # a wall-clock budget is the run's total, as --episodes is: a resumed run gets what
     # its earlier episodes left
     budget = minutes * 60 - spent_seconds(out, trainer.episode) if minutes else None
-    # the budget is spent by the episodes' own wall_seconds, the measure a resume reads
-    # back (spent_seconds): a run stopped by its minutes stays stopped on --resume
-    used = 0.0
     if budget is not None and budget <= 0:
         trainer.stop_requested = True
-    started = last_tick = time.monotonic()
-    reviewed: list[float] = []
     # by episodes, or by seconds when a wall-clock budget ends the run
     progress = Progress(
         max(budget, 0.0) if budget is not None else config.episodes - trainer.episode,
@@ -367,36 +363,7 @@ def run_training(
         every=every,
     )
     board = _tensorboard(out, trainer.episode) if tensorboard else None
-
-    def report(record: dict[str, Any]) -> None:
-        nonlocal last_tick, used
-        now = time.monotonic()
-        used += float(record.get("wall_seconds", 0.0))
-        if budget is not None and used >= budget:
-            trainer.stop_requested = True
-        if "review_throughput" in record:
-            reviewed.append(record["review_throughput"])
-        if board is not None:
-            for key in ("throughput", "return", "epsilon", "loss", "errors", "review_throughput"):
-                if isinstance(record.get(key), int | float):
-                    board.add_scalar(f"train/{key}", record[key], record["episode"])
-        progress.update(
-            now - last_tick if minutes else 1,
-            line=lambda: (
-                f"episode {record['episode']:5d}  throughput {record['throughput']:6.1f}/h  "
-                + (f"review {reviewed[-1]:6.1f}/h (best {max(reviewed):.1f})  " if reviewed else "")
-                + f"epsilon {record['epsilon']:.3f}  experiences {record['experiences_total']:,}  "
-                f"{now - started:6.0f} s"
-            ),
-            postfix={
-                "episode": record["episode"],
-                "throughput": f"{record['throughput']:.1f}/h",
-                "epsilon": f"{record['epsilon']:.3f}",
-            },
-            last=trainer.stop_requested,
-        )
-        last_tick = now
-
+    report = _EpisodeReport(trainer, progress, board, budget, by_seconds=bool(minutes))
     try:
         trainer.train(on_episode=report)
     except TrainingDiverged as error:
@@ -415,6 +382,57 @@ def run_training(
         if board is not None:
             board.close()
     return _ending(out, trainer, every)
+
+
+class _EpisodeReport:
+    """What a run does after each episode: spend its wall-clock budget, log to
+    TensorBoard, and show its progress."""
+
+    def __init__(
+        self,
+        trainer: Trainer,
+        progress: Progress,
+        board: Any,
+        budget: float | None,
+        by_seconds: bool,
+    ) -> None:
+        self.trainer, self.progress, self.board = trainer, progress, board
+        self.budget, self.by_seconds = budget, by_seconds
+        # the budget is spent by the episodes' own wall_seconds, the measure a resume
+        # reads back (spent_seconds): a run stopped by its minutes stays stopped on --resume
+        self.used = 0.0
+        self.started = self.last_tick = time.monotonic()
+        self.reviewed: list[float] = []
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        trainer, reviewed = self.trainer, self.reviewed
+        now = time.monotonic()
+        self.used += float(record.get("wall_seconds", 0.0))
+        if self.budget is not None and self.used >= self.budget:
+            trainer.stop_requested = True
+        if "review_throughput" in record:
+            reviewed.append(record["review_throughput"])
+        if self.board is not None:
+            for key in ("throughput", "return", "epsilon", "loss", "errors", "review_throughput"):
+                if isinstance(record.get(key), int | float):
+                    self.board.add_scalar(f"train/{key}", record[key], record["episode"])
+        started = self.started
+        self.progress.update(
+            now - self.last_tick if self.by_seconds else 1,
+            line=lambda: (
+                f"episode {record['episode']:5d}  throughput {record['throughput']:6.1f}/h  "
+                + (f"review {reviewed[-1]:6.1f}/h (best {max(reviewed):.1f})  " if reviewed else "")
+                + f"epsilon {record['epsilon']:.3f}  experiences {record['experiences_total']:,}  "
+                f"{now - started:6.0f} s"
+            ),
+            postfix={
+                "episode": record["episode"],
+                "throughput": f"{record['throughput']:.1f}/h",
+                "epsilon": f"{record['epsilon']:.3f}",
+            },
+            last=trainer.stop_requested,
+        )
+        self.last_tick = now
 
 
 def _trainer(out: Path, settings: dict[str, Any], config: DQNConfig) -> Trainer:
