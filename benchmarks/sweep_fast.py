@@ -16,8 +16,9 @@ import statistics
 from pathlib import Path
 from typing import Any
 
+from gantry.experiments.learners import TABULAR
 from gantry.experiments.presets import FAST
-from gantry.experiments.training import TABULAR, LearnedPolicy, run_training
+from gantry.experiments.training import LearnedPolicy, run_training
 from gantry.sim.config import CellConfig
 from gantry.sim.evaluation import play
 from rl.seeds import episode_seeds

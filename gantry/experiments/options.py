@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 
+from gantry.experiments.learners import LEARNERS
+
 APPROACHES = ("adjusted", "original", "basic")
 CELL_HELP = (
     "the cell: a cell file (TOML, see docs/gantry.md) or a shipped cell's name: thesis, "
@@ -59,9 +61,9 @@ def train_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--learner",
-        choices=["dqn", "tabular"],
+        choices=list(LEARNERS),
         default="dqn",
-        help="tabular: SMDP Q-learning on the cell's finite observations (adjusted only)",
+        help="; ".join(f"{name}: {spec.help}" for name, spec in LEARNERS.items()),
     )
     parser.add_argument(
         "--set",

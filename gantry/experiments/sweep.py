@@ -52,6 +52,7 @@ from pathlib import Path
 from typing import Any
 
 from gantry.errors import INTERRUPTED, GantryError
+from gantry.experiments.learners import LEARNERS
 from gantry.experiments.options import APPROACHES, extra_missing
 from gantry.sim.config import is_number
 
@@ -72,7 +73,7 @@ OPTIONS: dict[str, type] = {
 CHOICES = {
     "approach": APPROACHES,
     "crm": ("thesis", "exact"),
-    "learner": ("dqn", "tabular"),
+    "learner": LEARNERS.keys(),  # a live view: a learner registered later counts
     "select": ("review", "evaluate"),
 }
 BUDGETS = ("episodes", "minutes", "actions")

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gantry.errors import INTERRUPTED
+from gantry.experiments.learners import LEARNERS, load_application, refused, trainer_class
 from gantry.experiments.options import APPROACHES, eval_parser, extra_missing, train_parser
 from gantry.experiments.presets import (
     auto_budget,
@@ -51,7 +52,7 @@ from gantry.sim.policies import evaluated_baselines, paired_baselines
 from gantry.sim.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
 from rl.checkpoint import write_text_atomic
-from rl.dqn import Trainer, TrainingDiverged, check_config, load_model, override_value
+from rl.dqn import Trainer, TrainingDiverged, check_config, override_value
 from rl.seeds import episode_seed, episode_seeds
 
 #: What torch.load, pickle and json raise on a truncated, empty or foreign file.
@@ -72,14 +73,6 @@ RUN_OPTIONS = (
 BUDGETS = ("--episodes", "--minutes", "--actions")
 #: The files of a run folder: a folder holding any of them is never trained into anew.
 RUN_FILES = ("settings.json", "metrics.jsonl", "checkpoint.pt", "application_model.pt")
-#: What ``--learner tabular`` changes in the approach's preset: epsilon falls per action
-#: (no replay memory to fill first) and the greedy policy is selected on review episodes.
-TABULAR: dict[str, Any] = {
-    "alpha": 0.1,
-    "epsilon_decay_actions": 1_000_000,
-    "select": "evaluate",
-    "select_every": 10,
-}
 
 
 def make_env(
@@ -233,16 +226,13 @@ def _train_config(
             CellNaming(cell_config)
         except ConfigError as error:
             parser.error(f"--cell: {error}")
+    if (problem := refused(args.learner, args)) is not None:
+        parser.error(problem)
     if args.preset == "auto" and not args.resume:
-        if args.learner == "tabular":
-            parser.error("--preset auto is for --learner dqn")
         preset = auto_config(args.approach, cell_config)
     else:
         preset = thesis_preset(args.approach, "thesis" if args.resume else args.preset)
-    if args.learner == "tabular":
-        if args.double_dqn:
-            parser.error("--double-dqn is for --learner dqn")
-        preset = dataclasses.replace(preset, **TABULAR)
+    preset = dataclasses.replace(preset, **LEARNERS[args.learner].preset_changes)
     config = dataclasses.replace(
         preset, seed=args.seed, double_dqn=args.double_dqn or preset.double_dqn
     )
@@ -437,8 +427,6 @@ class _EpisodeReport:
 
 def _trainer(out: Path, settings: dict[str, Any], config: DQNConfig) -> Trainer:
     """The learner of the run: its environments, probes, review and guide."""
-    from rl.qlearning import TabularTrainer
-
     cell = run_cell(settings, str(out / "settings.json"))
     guard = bool(settings.get("deadlock_guard", False))
     env = make_env(settings["approach"], settings["crm"], cell, config.machine_input, guard)
@@ -451,7 +439,7 @@ def _trainer(out: Path, settings: dict[str, Any], config: DQNConfig) -> Trainer:
         config.machine_input,
         guard,
     )
-    kind = TabularTrainer if settings.get("learner") == "tabular" else Trainer
+    kind = trainer_class(settings.get("learner", "dqn"))
     reference = (
         greedy_reference(cell, config.review_episodes) if config.select == "evaluate" else None
     )
@@ -561,18 +549,7 @@ class LearnedPolicy:
         assert isinstance(env.observation_space, gym.spaces.Box)
         self.masked = False
         self.forward: Callable[[Any], NDArray[Any]]
-        if self.learner == "tabular":
-            from rl.qlearning import load_table
-
-            self.table = load_table(out / "application_model.npz")
-            self.forward = self.table.values_of
-        else:
-            config = DQNConfig(**settings["dqn"])
-            self.masked = config.acts_masked
-            inputs = int(env.observation_space.shape[0])
-            actions = int(env.action_space.n)  # type: ignore[attr-defined]
-            net = load_model(out / "application_model.pt", inputs, actions, config)
-            self.forward = lambda obs: net.forward(np.asarray(obs, np.float32)[None])[0]
+        self.forward, self.masked = load_application(self.learner, out, settings, env)
 
     def make_env(self, config: CellConfig) -> gym.Env[Any, int]:
         return make_env(self.eval_approach, None, config, self.machine_input, self.deadlock_guard)
@@ -847,7 +824,7 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     if not (0 < args.hours < float("inf")):
         parser.error(f"--hours must be a positive number, not {args.hours}")
     out = Path(args.dir)
-    model = "application_model.npz" if _learner(out) == "tabular" else "application_model.pt"
+    model = LEARNERS[_learner(out)].model_file
     if not (out / model).exists():
         print(f"error: {out}: no {model} (train with gantry-train first)", file=sys.stderr)
         return 2

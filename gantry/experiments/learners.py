@@ -1,0 +1,118 @@
+"""The learners ``gantry-train`` can use: adding one is one entry of :data:`LEARNERS`.
+
+Light on purpose (the parsers read it before numpy or torch load): a learner names its
+trainer class and its model loader by module path, imported when a run starts."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+    from numpy.typing import NDArray
+
+    from rl.dqn import Trainer
+
+#: ``forward(observation) -> Q-values`` and whether the agent acts only among the mask.
+Loaded = tuple[Callable[[Any], "NDArray[Any]"], bool]
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """A learner of the cell: its trainer (a subclass of :class:`rl.dqn.Trainer`), the
+    file its run keeps as the application model, and how that file is loaded."""
+
+    help: str
+    #: "module:Class" of the trainer
+    trainer: str
+    #: the application model's file in the run folder
+    model_file: str
+    #: "module:function" ``(out, settings, env) -> (forward, masked)``
+    loader: str
+    #: what it changes in the approach's preset
+    preset_changes: Mapping[str, Any] = field(default_factory=dict)
+    #: options it does not take: (the option as a user writes it, whether the arguments
+    #: give it)
+    refuses: tuple[tuple[str, Callable[[argparse.Namespace], bool]], ...] = ()
+
+
+#: What ``--learner tabular`` changes in the approach's preset: epsilon falls per action
+#: (no replay memory to fill first) and the greedy policy is selected on review episodes.
+TABULAR: dict[str, Any] = {
+    "alpha": 0.1,
+    "epsilon_decay_actions": 1_000_000,
+    "select": "evaluate",
+    "select_every": 10,
+}
+
+LEARNERS: dict[str, LearnerSpec] = {
+    "dqn": LearnerSpec(
+        help="the DQN of rl.dqn (the thesis's)",
+        trainer="rl.dqn:Trainer",
+        model_file="application_model.pt",
+        loader="gantry.experiments.learners:load_network",
+    ),
+    "tabular": LearnerSpec(
+        help="SMDP Q-learning on the cell's finite observations (adjusted only)",
+        trainer="rl.qlearning:TabularTrainer",
+        model_file="application_model.npz",
+        loader="gantry.experiments.learners:load_table",
+        preset_changes=TABULAR,
+        refuses=(
+            ("--preset auto", lambda args: args.preset == "auto" and not args.resume),
+            ("--double-dqn", lambda args: bool(args.double_dqn)),
+        ),
+    ),
+}
+
+
+def _named(path: str) -> Any:
+    module, name = path.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def trainer_class(learner: str) -> type[Trainer]:
+    cls: type[Trainer] = _named(LEARNERS[learner].trainer)
+    return cls
+
+
+def load_application(
+    learner: str, out: Path, settings: dict[str, Any], env: gym.Env[Any, int]
+) -> Loaded:
+    """The run's application model, as its learner loads it."""
+    loaded: Loaded = _named(LEARNERS[learner].loader)(out, settings, env)
+    return loaded
+
+
+def refused(learner: str, args: argparse.Namespace) -> str | None:
+    """Why the arguments do not fit ``learner`` (an option it does not take), or None."""
+    for option, given in LEARNERS[learner].refuses:
+        if given(args):
+            takers = [n for n, s in LEARNERS.items() if option not in dict(s.refuses)]
+            return f"{option} is for --learner {', '.join(takers)}"
+    return None
+
+
+def load_network(out: Path, settings: dict[str, Any], env: gym.Env[Any, int]) -> Loaded:
+    import numpy as np
+
+    from rl.dqn import DQNConfig, load_model
+
+    config = DQNConfig(**settings["dqn"])
+    space = env.observation_space
+    assert space.shape is not None
+    inputs, actions = int(space.shape[0]), int(env.action_space.n)  # type: ignore[attr-defined]
+    net = load_model(out / LEARNERS["dqn"].model_file, inputs, actions, config)
+    return (lambda obs: net.forward(np.asarray(obs, np.float32)[None])[0]), config.acts_masked
+
+
+def load_table(out: Path, settings: dict[str, Any], env: gym.Env[Any, int]) -> Loaded:
+    from rl.qlearning import load_table as read
+
+    table = read(out / LEARNERS["tabular"].model_file)
+    return table.values_of, False
