@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
@@ -10,14 +9,15 @@ import pytest
 
 from gantry.experiments import learners
 from gantry.experiments.learners import LEARNERS, LearnerSpec, refused
+from gantry.experiments.spec import RunSpec
 
 
 def test_an_option_a_learner_refuses_names_the_learners_that_take_it() -> None:
-    args = argparse.Namespace(preset="thesis", resume=False, double_dqn=True)
-    assert refused("tabular", args) == "--double-dqn is for --learner dqn"
-    assert refused("dqn", args) is None
-    auto = argparse.Namespace(preset="auto", resume=False, double_dqn=False)
-    assert refused("tabular", auto) == "--preset auto is for --learner dqn"
+    spec = RunSpec(double_dqn=True)
+    assert refused("tabular", spec) == "--double-dqn is for --learner dqn"
+    assert refused("dqn", spec) is None
+    assert refused("tabular", RunSpec(preset="auto")) == "--preset auto is for --learner dqn"
+    assert refused("tabular", RunSpec(preset="auto"), resume=True) is None
 
 
 @pytest.mark.slow

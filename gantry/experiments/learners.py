@@ -5,7 +5,6 @@ trainer class and its model loader by module path, imported when a run starts.""
 
 from __future__ import annotations
 
-import argparse
 import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -36,9 +35,9 @@ class LearnerSpec:
     loader: str
     #: what it changes in the approach's preset
     preset_changes: Mapping[str, Any] = field(default_factory=dict)
-    #: options it does not take: (the option as a user writes it, whether the arguments
-    #: give it)
-    refuses: tuple[tuple[str, Callable[[argparse.Namespace], bool]], ...] = ()
+    #: options it does not take: (the option as a user writes it, whether a run spec
+    #: and its resume flag give it)
+    refuses: tuple[tuple[str, Callable[[Any, bool], bool]], ...] = ()
 
 
 #: What ``--learner tabular`` changes in the approach's preset: epsilon falls per action
@@ -64,8 +63,8 @@ LEARNERS: dict[str, LearnerSpec] = {
         loader="gantry.experiments.learners:load_table",
         preset_changes=TABULAR,
         refuses=(
-            ("--preset auto", lambda args: args.preset == "auto" and not args.resume),
-            ("--double-dqn", lambda args: bool(args.double_dqn)),
+            ("--preset auto", lambda spec, resume: spec.preset == "auto" and not resume),
+            ("--double-dqn", lambda spec, resume: bool(spec.double_dqn)),
         ),
     ),
 }
@@ -89,10 +88,11 @@ def load_application(
     return loaded
 
 
-def refused(learner: str, args: argparse.Namespace) -> str | None:
-    """Why the arguments do not fit ``learner`` (an option it does not take), or None."""
+def refused(learner: str, spec: Any, resume: bool = False) -> str | None:
+    """Why a run spec (:class:`gantry.experiments.spec.RunSpec`) does not fit ``learner``
+    (an option it does not take), or None."""
     for option, given in LEARNERS[learner].refuses:
-        if given(args):
+        if given(spec, resume):
             takers = [n for n, s in LEARNERS.items() if option not in dict(s.refuses)]
             return f"{option} is for --learner {', '.join(takers)}"
     return None

@@ -9,13 +9,9 @@ from __future__ import annotations
 
 import argparse
 
-from gantry.experiments.learners import LEARNERS
+from gantry.experiments.spec import APPROACHES, CELL_HELP, add_arguments
 
-APPROACHES = ("adjusted", "original", "basic")
-CELL_HELP = (
-    "the cell: a cell file (TOML, see docs/gantry.md) or a shipped cell's name: thesis, "
-    "running-example, three-stations, flow-line, flow-shop, large (default: thesis)"
-)
+__all__ = ["APPROACHES", "CELL_HELP", "eval_parser", "machine_parser", "train_parser"]
 
 
 def extra_missing(option: str, module: str, extra: str) -> str | None:
@@ -32,47 +28,7 @@ def train_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gantry-train", description="Train an approach on the cell.", allow_abbrev=False
     )
-    parser.add_argument("--approach", choices=APPROACHES, default="adjusted")
-    parser.add_argument("--cell", help=CELL_HELP)
-    parser.add_argument(
-        "--preset",
-        default="thesis",
-        help="adjusted: thesis, fast; original: thesis, origRM1, origRM2; basic: thesis, "
-        "basicModel2; every approach: auto, settings that follow from the cell (see "
-        "docs/results.md)",
-    )
-    parser.add_argument("--crm", choices=["thesis", "exact"], default="thesis")
-    budget = parser.add_mutually_exclusive_group()
-    budget.add_argument("--episodes", type=int)
-    budget.add_argument("--minutes", type=float, help="stop after this much wall-clock time")
-    budget.add_argument(
-        "--actions",
-        type=int,
-        help="stop with the episode in which the run's actions reach this (the same model "
-        "at any speed or load; --preset auto's default: five times its exploration)",
-    )
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--double-dqn", action="store_true")
-    parser.add_argument(
-        "--select",
-        choices=["review", "evaluate"],
-        help="model selection: the thesis's review of training episodes, or the greedy "
-        "policy on fixed review episodes (default: the preset's)",
-    )
-    parser.add_argument(
-        "--learner",
-        choices=list(LEARNERS),
-        default="dqn",
-        help="; ".join(f"{name}: {spec.help}" for name, spec in LEARNERS.items()),
-    )
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="override one of the preset's DQNConfig fields (VALUE in JSON: 0.0003, true, "
-        '"huber"); repeatable',
-    )
+    add_arguments(parser)
     parser.add_argument("--out", required=True)
     parser.add_argument(
         "--resume",

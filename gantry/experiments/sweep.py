@@ -52,31 +52,13 @@ from pathlib import Path
 from typing import Any
 
 from gantry.errors import INTERRUPTED, GantryError
-from gantry.experiments.learners import LEARNERS
-from gantry.experiments.options import APPROACHES, extra_missing
+from gantry.experiments.options import extra_missing
+from gantry.experiments.spec import BUDGETS, RunSpec, SpecError, choices, kinds
 from gantry.sim.config import is_number
 
-#: A point's values: gantry-train's options (the DQNConfig fields go under "dqn").
-OPTIONS: dict[str, type] = {
-    "approach": str,
-    "cell": str,
-    "preset": str,
-    "crm": str,
-    "learner": str,
-    "select": str,
-    "seed": int,
-    "double_dqn": bool,
-    "episodes": int,
-    "minutes": float,
-    "actions": int,
-}
-CHOICES = {
-    "approach": APPROACHES,
-    "crm": ("thesis", "exact"),
-    "learner": LEARNERS.keys(),  # a live view: a learner registered later counts
-    "select": ("review", "evaluate"),
-}
-BUDGETS = ("episodes", "minutes", "actions")
+#: A point's values: a run specification's fields (the DQNConfig fields go under "dqn").
+OPTIONS: dict[str, type] = kinds()
+CHOICES = choices()
 NAME_ORDER = ("approach", "cell", "preset", "learner", "crm", "select", "double_dqn")
 TOP = {"name", "train", "grid", "points", "evaluate"}
 #: Two-sided 95 % quantiles of Student's t for 1-30 degrees of freedom.
@@ -318,16 +300,15 @@ def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) ->
             contextlib.redirect_stdout(stream),
             contextlib.redirect_stderr(stream),
         ):
-            from gantry.experiments.training import eval_main, train_main
+            from gantry.experiments.training import eval_main, train
 
             if not status.get("trained"):
-                argv = Point(out.name, point).argv(out)
-                if (out / "settings.json").exists():  # interrupted: continue it
-                    # the point's own budget, whichever it is
-                    budget = next(([f"--{b}", str(point[b])] for b in BUDGETS if b in point), [])
-                    argv = ["--resume", *budget, "--out", str(out)]
+                spec = RunSpec.from_values(point)
+                resume = (out / "settings.json").exists()
+                if resume:  # interrupted: continue it, with the point's own budget
+                    spec = spec.budget
                     print(f"== resuming {out.name}", flush=True)
-                code = _code(train_main, argv)
+                code = _trained(train, spec, out, resume)
                 if code == INTERRUPTED:  # stopped by a signal: its checkpoint resumes it
                     seconds = time.monotonic() - started
                     return {**result, "status": "interrupted", "seconds": seconds}
@@ -355,6 +336,15 @@ def run_point(point: dict[str, Any], folder: str, evaluate: dict[str, float]) ->
 
 class _Failed(RuntimeError):
     pass
+
+
+def _trained(train: Callable[..., int], spec: RunSpec, out: Path, resume: bool) -> int:
+    """Training's exit code; a spec it refuses is an error line in the log and 2."""
+    try:
+        return train(spec, out, resume=resume)
+    except SpecError as error:
+        print(f"gantry-train: error: {error}", file=sys.stderr)
+        return 2
 
 
 def _code(main: Callable[[list[str]], int], argv: list[str]) -> int:

@@ -4,7 +4,6 @@ experiment code that joins ``gantry``, ``rewardmachines`` and ``rl``."""
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import dataclasses
 import itertools
@@ -31,6 +30,7 @@ from gantry.experiments.presets import (
     greedy_reference,
     thesis_preset,
 )
+from gantry.experiments.spec import BUDGETS, RUN_FIELDS, RunSpec, SpecError, flag
 from gantry.rm.counterfactual import GantryCounterfactuals
 from gantry.rm.labelling import GantryLabelling
 from gantry.rm.machine import CellNaming, machine_for, state_features
@@ -58,19 +58,8 @@ from rl.seeds import episode_seed, episode_seeds
 #: What torch.load, pickle and json raise on a truncated, empty or foreign file.
 UNREADABLE = (OSError, ValueError, KeyError, TypeError, RuntimeError, EOFError, UnpicklingError)
 #: The options that define a run, which --resume takes from its settings.json.
-RUN_OPTIONS = (
-    "--approach",
-    "--cell",
-    "--preset",
-    "--crm",
-    "--seed",
-    "--double-dqn",
-    "--select",
-    "--learner",
-    "--set",
-)
-#: The budget options: a new one on --resume extends the run, else its saved budget holds.
-BUDGETS = ("--episodes", "--minutes", "--actions")
+#: The options a resumed run may not change (its settings.json holds them).
+RUN_OPTIONS = tuple(flag(name) for name in RUN_FIELDS)
 #: The files of a run folder: a folder holding any of them is never trained into anew.
 RUN_FILES = ("settings.json", "metrics.jsonl", "checkpoint.pt", "application_model.pt")
 
@@ -148,34 +137,54 @@ def probe_inputs(env: gym.Env[Any, int]) -> dict[str, np.ndarray[Any, Any]]:
 def train_main(argv: Sequence[str] | None = None) -> int:
     parser = train_parser()
     args = parser.parse_args(argv)
-    _check_train_args(parser, args, sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
+    given = [o for o in RUN_OPTIONS if any(a == o or a.startswith(o + "=") for a in argv)]
+    if args.resume and given:
+        parser.error(
+            f"--resume continues the run as its settings.json says; {', '.join(given)} "
+            "cannot change it"
+        )
+    try:
+        dqn = dqn_overrides(args.set)
+    except ValueError as error:
+        parser.error(f"--set: {error}")
+    spec = RunSpec.from_args(args, dqn)
+    try:
+        return train(spec, Path(args.out), resume=args.resume, tensorboard=args.tensorboard)
+    except SpecError as error:
+        parser.error(str(error))
+
+
+def train(spec: RunSpec, out: Path, resume: bool = False, tensorboard: bool = False) -> int:
+    """Train the run ``spec`` describes in ``out`` (with ``resume``: continue the run
+    there, its settings.json deciding all but the budget). Raises :class:`SpecError`,
+    naming the option, where the spec cannot be trained; returns the exit code."""
+    _check_spec(spec, tensorboard)
     cell: dict[str, str] | None = None
-    if args.cell is not None:
+    cell_config = CellConfig()
+    if spec.cell is not None:
         try:
-            cell = cell_settings(args.cell)
+            cell, cell_config = cell_settings(spec.cell)
         except ConfigError as error:
-            parser.error(f"--cell: {error}")
-    out = Path(args.out)
-    cell_config = run_cell({"cell": cell} if cell else {})
-    config = _train_config(parser, args, cell_config)
-    episodes, actions = config.episodes, config.actions
-    settings = {
-        "approach": args.approach,
-        "preset": args.preset,
-        "crm": args.crm,
-        "learner": args.learner,
-        "minutes": args.minutes,
+            raise SpecError(f"--cell: {error}") from None
+    config = _train_config(spec, resume, cell_config)
+    settings: dict[str, Any] = {
+        "approach": spec.approach,
+        "preset": spec.preset,
+        "crm": spec.crm,
+        "learner": spec.learner,
+        "minutes": spec.minutes,
         # gantry's own part of the auto rule (gantry.experiments.presets): masks without dead ends
-        "deadlock_guard": args.preset == "auto",
+        "deadlock_guard": spec.preset == "auto",
         "dqn": dataclasses.asdict(config),
     }
     if cell is not None:
         settings["cell"] = cell
     restart = rewrite = False
-    if args.resume:
-        settings, config, restart, rewrite = _resumed(parser, args, out, episodes, actions)
+    if resume:
+        settings, config, restart, rewrite, cell_config = _resumed(spec, out, config)
     else:
-        _new_run_folder(parser, out)
+        _new_run_folder(out)
         write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
     if rewrite:
         write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
@@ -188,105 +197,93 @@ def train_main(argv: Sequence[str] | None = None) -> int:
         settings,
         config,
         settings.get("minutes"),
-        resume=args.resume and not restart,
-        tensorboard=args.tensorboard,
+        resume=resume and not restart,
+        tensorboard=tensorboard,
+        cell=cell_config,
     )
 
 
-def _check_train_args(
-    parser: argparse.ArgumentParser, args: argparse.Namespace, argv: Sequence[str]
-) -> None:
-    """The checks of gantry-train's options that argparse cannot make."""
-    given = [o for o in RUN_OPTIONS if any(a == o or a.startswith(o + "=") for a in argv)]
-    if args.resume and given:
-        parser.error(
-            f"--resume continues the run as its settings.json says; {', '.join(given)} "
-            "cannot change it"
-        )
-    if (problem := check_preset(args.approach, args.preset)) is not None:
-        parser.error(f"--{problem}")
-    if args.episodes is not None and args.episodes < 1:
-        parser.error(f"--episodes must be at least 1, not {args.episodes}")
-    if args.actions is not None and args.actions < 1:
-        parser.error(f"--actions must be at least 1, not {args.actions}")
-    if args.minutes is not None and not (0 < args.minutes < float("inf")):
-        parser.error(f"--minutes must be a positive number, not {args.minutes}")
-    if args.seed < 0:
-        parser.error(f"--seed must be non-negative, not {args.seed}")
-    if args.tensorboard and (problem := tensorboard_missing()) is not None:
-        parser.error(problem)
+def _check_spec(spec: RunSpec, tensorboard: bool) -> None:
+    """The checks of a run's options that their types cannot make."""
+    if (problem := check_preset(spec.approach, spec.preset)) is not None:
+        raise SpecError(f"--{problem}")
+    if spec.episodes is not None and spec.episodes < 1:
+        raise SpecError(f"--episodes must be at least 1, not {spec.episodes}")
+    if spec.actions is not None and spec.actions < 1:
+        raise SpecError(f"--actions must be at least 1, not {spec.actions}")
+    if spec.minutes is not None and not (0 < spec.minutes < float("inf")):
+        raise SpecError(f"--minutes must be a positive number, not {spec.minutes}")
+    if spec.seed < 0:
+        raise SpecError(f"--seed must be non-negative, not {spec.seed}")
+    if tensorboard and (problem := tensorboard_missing()) is not None:
+        raise SpecError(problem)
 
 
-def _train_config(
-    parser: argparse.ArgumentParser, args: argparse.Namespace, cell_config: CellConfig
-) -> DQNConfig:
+def _train_config(spec: RunSpec, resume: bool, cell_config: CellConfig) -> DQNConfig:
     """The run's DQNConfig from the preset, the options and the budget."""
-    if args.approach != "basic" and not args.resume:
+    if spec.approach != "basic" and not resume:
         try:  # a machine too large to generate is refused before a run folder is made
             CellNaming(cell_config)
         except ConfigError as error:
-            parser.error(f"--cell: {error}")
-    if (problem := refused(args.learner, args)) is not None:
-        parser.error(problem)
-    if args.preset == "auto" and not args.resume:
-        preset = auto_config(args.approach, cell_config)
+            raise SpecError(f"--cell: {error}") from None
+    if (problem := refused(spec.learner, spec, resume)) is not None:
+        raise SpecError(problem)
+    if spec.preset == "auto" and not resume:
+        preset = auto_config(spec.approach, cell_config)
     else:
-        preset = thesis_preset(args.approach, "thesis" if args.resume else args.preset)
-    preset = dataclasses.replace(preset, **LEARNERS[args.learner].preset_changes)
+        preset = thesis_preset(spec.approach, "thesis" if resume else spec.preset)  # type: ignore[arg-type]
+    preset = dataclasses.replace(preset, **LEARNERS[spec.learner].preset_changes)
     config = dataclasses.replace(
-        preset, seed=args.seed, double_dqn=args.double_dqn or preset.double_dqn
+        preset, seed=spec.seed, double_dqn=spec.double_dqn or preset.double_dqn
     )
-    if args.select is not None:
-        config = dataclasses.replace(config, select=args.select)
+    if spec.select is not None:
+        config = dataclasses.replace(config, select=spec.select)  # type: ignore[arg-type]
     try:
-        config = dataclasses.replace(config, **dqn_overrides(args.set))
+        config = dataclasses.replace(config, **spec.dqn)
         check_config(config)
     except ValueError as error:
-        parser.error(f"--set: {error}")
-    actions = args.actions or 0
-    if args.preset == "auto" and not (args.episodes or args.minutes or args.actions):
+        raise SpecError(f"--set: {error}") from None
+    actions = spec.actions or 0
+    if spec.preset == "auto" and not (spec.episodes or spec.minutes or spec.actions):
         actions = auto_budget(config)
-    open_ended = args.minutes or actions
-    episodes = args.episodes if args.episodes is not None else (10**9 if open_ended else 8700)
+    open_ended = spec.minutes or actions
+    episodes = spec.episodes if spec.episodes is not None else (10**9 if open_ended else 8700)
     return dataclasses.replace(config, episodes=episodes, actions=actions)
 
 
 def _resumed(
-    parser: argparse.ArgumentParser,
-    args: argparse.Namespace,
-    out: Path,
-    episodes: int,
-    actions: int,
-) -> tuple[dict[str, Any], DQNConfig, bool, bool]:
+    spec: RunSpec, out: Path, config: DQNConfig
+) -> tuple[dict[str, Any], DQNConfig, bool, bool, CellConfig]:
     """The settings and config a resumed run continues with, whether it starts again
-    (no checkpoint yet) and whether its settings.json is rewritten (a new budget)."""
+    (no checkpoint yet), whether its settings.json is rewritten (a new budget), and its
+    cell."""
     if not (out / "settings.json").exists():
-        parser.error(f"--resume: {out} holds no run (no settings.json)")
+        raise SpecError(f"--resume: {out} holds no run (no settings.json)")
     # Stopped before its first checkpoint: nothing was kept, so the run starts again.
     restart = not (out / "checkpoint.pt").exists()
     rewrite = False
     try:
         saved = json.loads((out / "settings.json").read_text())
-        run_cell(saved, str(out / "settings.json"))
+        cell = run_cell(saved, str(out / "settings.json"))
         settings = saved
-        extended = [o for o in BUDGETS if getattr(args, o[2:]) is not None]
+        extended = [b for b in BUDGETS if getattr(spec, b) is not None]
         dqn = dict(saved["dqn"])
         if extended:  # a new budget replaces the saved one
-            dqn.update(episodes=episodes, actions=actions)
-            settings = {**saved, "minutes": args.minutes, "dqn": dqn}
+            dqn.update(episodes=config.episodes, actions=config.actions)
+            settings = {**saved, "minutes": spec.minutes, "dqn": dqn}
             rewrite = True
         config = DQNConfig(**dqn)
     except ConfigError as error:
-        parser.error(f"--resume: {error}")
+        raise SpecError(f"--resume: {error}") from None
     except (OSError, ValueError, KeyError, TypeError) as error:
-        parser.error(f"--resume: {out / 'settings.json'} cannot be read: {error}")
-    return settings, config, restart, rewrite
+        raise SpecError(f"--resume: {out / 'settings.json'} cannot be read: {error}") from None
+    return settings, config, restart, rewrite, cell
 
 
-def _new_run_folder(parser: argparse.ArgumentParser, out: Path) -> None:
+def _new_run_folder(out: Path) -> None:
     """Make ``out`` for a new run; a folder that holds a run already is refused."""
     if out.exists() and not out.is_dir():
-        parser.error(f"--out {out} is a file, not a folder")
+        raise SpecError(f"--out {out} is a file, not a folder")
     held = [f for f in RUN_FILES if (out / f).exists()]
     if held:
         if "checkpoint.pt" in held:
@@ -295,13 +292,13 @@ def _new_run_folder(parser: argparse.ArgumentParser, out: Path) -> None:
             hint = "it has no checkpoint yet: pass --resume to start its run again"
         else:
             hint = "it has no settings.json to resume"
-        parser.error(
+        raise SpecError(
             f"{out} holds a run already ({', '.join(held)}); {hint}, or choose another --out"
         )
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        parser.error(f"--out {out}: {error.strerror}")
+        raise SpecError(f"--out {out}: {error.strerror}") from None
 
 
 def dqn_overrides(items: Sequence[str]) -> dict[str, Any]:
@@ -328,12 +325,14 @@ def run_training(
     resume: bool = False,
     every: int = 10,
     tensorboard: bool = False,
+    cell: CellConfig | None = None,
 ) -> int:
     """Train the run that ``settings`` (as in settings.json) and ``config`` describe in
     ``out``, for ``config.episodes`` or ``minutes``: a progress bar on a terminal, else
     a line every ``every`` episodes (0: neither); with ``tensorboard``, the episodes'
-    figures also go to ``out/tensorboard``. Returns the exit code."""
-    trainer = _trainer(out, settings, config)
+    figures also go to ``out/tensorboard``. ``cell``: the run's cell where the caller
+    has read it already (else it is read from ``settings``). Returns the exit code."""
+    trainer = _trainer(out, settings, config, cell)
     if resume:
         try:
             trainer.resume()
@@ -425,9 +424,12 @@ class _EpisodeReport:
         self.last_tick = now
 
 
-def _trainer(out: Path, settings: dict[str, Any], config: DQNConfig) -> Trainer:
+def _trainer(
+    out: Path, settings: dict[str, Any], config: DQNConfig, cell: CellConfig | None
+) -> Trainer:
     """The learner of the run: its environments, probes, review and guide."""
-    cell = run_cell(settings, str(out / "settings.json"))
+    if cell is None:
+        cell = run_cell(settings, str(out / "settings.json"))
     guard = bool(settings.get("deadlock_guard", False))
     env = make_env(settings["approach"], settings["crm"], cell, config.machine_input, guard)
     # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval

@@ -333,12 +333,12 @@ def run_cell(settings: dict[str, Any], where: str = "settings.json") -> CellConf
     return parse_cell(cell["toml"], f"{where} (cell {cell.get('source', '?')})")
 
 
-def cell_settings(source: str) -> dict[str, str]:
-    """What a run's settings keep of ``--cell``: where it came from and its text, so that
-    the run can be evaluated and resumed even if the file changes or goes."""
+def cell_settings(source: str) -> tuple[dict[str, str], CellConfig]:
+    """What a run's settings keep of ``--cell`` (where it came from and its text, so that
+    the run can be evaluated and resumed even if the file changes or goes), and the
+    cell: read once, and a bad file is refused before a run folder is made."""
     path, text = _read(source)
-    parse_cell(text, str(path))  # a bad file is refused before a run folder is made
-    return {"source": source, "toml": text}
+    return {"source": source, "toml": text}, parse_cell(text, str(path))
 
 
 def dump_cell(config: CellConfig) -> str:
