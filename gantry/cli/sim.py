@@ -121,14 +121,17 @@ def _config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> CellCo
 def _bounds(args: argparse.Namespace, config: CellConfig, policies: list[str]) -> bool:
     """Print the bounds asked for and solve what the policies play; False (after saying
     why) where a policy cannot play the cell."""
-    if args.bound:
-        from gantry.sim.bound import capacity_bound, capacity_text
-
-        print(capacity_text(capacity_bound(config)))
     exact = None
     if args.bound:
-        from gantry.sim.bound import BoundUnavailable, relaxed_bound, report_to_stderr
+        from gantry.sim.bound import (
+            BoundUnavailable,
+            capacity_bound,
+            capacity_text,
+            relaxed_bound,
+            report_to_stderr,
+        )
 
+        print(capacity_text(capacity_bound(config)))
         try:
             exact = relaxed_bound(config, args.bound_limit, report_to_stderr)
         except BoundUnavailable as error:

@@ -845,7 +845,12 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
             print(f"error: --full-information: {error}", file=sys.stderr)
             return 2
     results = evaluate(
-        out, args.episodes, args.hours, agent, True, full_information=args.full_information
+        out,
+        args.episodes,
+        args.hours,
+        agent,
+        show_progress=True,
+        full_information=args.full_information,
     )
     with contextlib.suppress(OSError, ValueError):
         results["selection"] = json.loads((out / "selection.json").read_text())

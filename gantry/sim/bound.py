@@ -49,19 +49,40 @@ class BoundUnavailable(GantryError):
 MAX_BOUND_STATES = 500_000
 
 
-def _tick(config: CellConfig) -> Fraction:
-    lay = config.layout
-    values = [
-        *config.segment_times,
-        *config.load_times,
-        *config.unload_times,
-        *(s.processing.params[0] for s in lay.stations),
-        config.error_time,
-    ]
-    fractions = [Fraction(str(v)) for v in values]
+def grid_tick(values: Sequence[float]) -> Fraction:
+    """The largest tick that divides every one of ``values`` (seconds) exactly."""
+    fractions = [Fraction(str(v)) for v in values if v > 0]
     numerator = math.gcd(*(f.numerator for f in fractions))
     denominator = math.lcm(*(f.denominator for f in fractions))
     return Fraction(numerator, denominator)
+
+
+def cell_times(config: CellConfig) -> list[float]:
+    """Every fixed duration of a cell with constant processing: rides, loads, unloads,
+    processing, the error's idle."""
+    return [
+        *config.segment_times,
+        *config.load_times,
+        *config.unload_times,
+        *(s.processing.params[0] for s in config.layout.stations),
+        config.error_time,
+    ]
+
+
+def _tick(config: CellConfig) -> Fraction:
+    return grid_tick(cell_times(config))
+
+
+def advance_stations(stations: Sequence[int], d: int, held: Sequence[int]) -> list[int]:
+    """The stations' codes after ``d`` ticks of processing (a processing station is
+    ``ticks_left * held + k``; it completes as ``COMPLETED - k``; other codes stay)."""
+    result = []
+    for i, s in enumerate(stations):
+        if s > 0:
+            left, k = divmod(s, held[i])
+            s = COMPLETED - k if left <= d else (left - d) * held[i] + k
+        result.append(s)
+    return result
 
 
 #: ``report(stage, count)``: the bound's search telling how far it got ("states"
@@ -102,13 +123,7 @@ class _Relaxed:
         return sum(self.seg[min(a, b) : max(a, b)])
 
     def advance(self, stations: tuple[int, ...], d: int) -> list[int]:
-        result = []
-        for i, s in enumerate(stations):
-            if s > 0:
-                left, k = divmod(s, self.held[i])
-                s = COMPLETED - k if left <= d else (left - d) * self.held[i] + k
-            result.append(s)
-        return result
+        return advance_stations(stations, d, self.held)
 
     def start(self) -> State:
         return (self.lay.input, *([0] * self.n), *([EMPTY_STATION] * len(self.lay.stations)))

@@ -36,7 +36,7 @@ import sys
 import time as clock
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 
@@ -46,11 +46,19 @@ import scipy.sparse
 import scipy.sparse.csgraph
 import scipy.sparse.linalg
 
-from gantry.sim.bound import BoundUnavailable, solution_key
+from gantry.sim.bound import (
+    COMPLETED,
+    EMPTY_STATION,
+    BoundUnavailable,
+    advance_stations,
+    cell_times,
+    grid_tick,
+    solution_key,
+)
 from gantry.sim.cell import OK, S_COMPLETED, S_EMPTY, S_FAILED, S_IN_PROGRESS, GantryCell, judge
 from gantry.sim.config import CellConfig
 
-EMPTY, COMPLETED, FAILED = -1, -2, -100
+EMPTY, FAILED = EMPTY_STATION, -100  # the bound's codes, and repair phases below -100
 State = tuple[int, ...]  # (location, *grippers, *stations)
 #: ``report(stage, count, detail)``: "states" expanded so far (every 20,000), then each
 #: "sweep" of the value iteration with the bracket's width in parts/h as detail.
@@ -88,6 +96,8 @@ class Optimum:
     failures: bool
     index: dict[State, int]
     values: np.ndarray  # relative values, per state, in deliveries
+    #: each state's action values, as far as a policy has asked for them
+    known: dict[State, dict[int, float]] = field(default_factory=dict, compare=False, repr=False)
 
 
 class _Model:
@@ -116,15 +126,8 @@ class _Model:
         if problems:
             raise BoundUnavailable("the model does not cover this cell: " + "; ".join(problems))
         self.config, self.lay = config, lay
-        times = [
-            *config.segment_times,
-            *config.load_times,
-            *config.unload_times,
-            *(s.processing.params[0] for s in lay.stations),
-            config.error_time,
-            config.wait_timeout,
-        ]
-        self.tick = _gcd_tick(times if event_step is None else [*times, event_step])
+        times = [*cell_times(config), config.wait_timeout]
+        self.tick = grid_tick(times if event_step is None else [*times, event_step])
         self.dt = float(self.tick)
         step = self.tick if event_step is None else Fraction(str(event_step))
         self.step = int(step / self.tick)
@@ -148,7 +151,6 @@ class _Model:
             repair = s.failure.repair
             k = 1 if repair.kind == "exponential" else int(repair.params[0])
             self.rates.append((1.0 / s.failure.time_to_failure.mean, k / repair.mean, k))
-        self.names = [*range(lay.n_moves + 2 * config.grippers + 1)]
 
     def ticks(self, seconds: float) -> int:
         value = Fraction(str(seconds)) / self.tick
@@ -218,13 +220,7 @@ class _Model:
         return _wait_outcomes(self, stations, random_, end)
 
     def _advance(self, stations: list[int], d: int) -> list[int]:
-        out = []
-        for i, s in enumerate(stations):
-            if s > 0:
-                left, part = divmod(s, self.held[i])
-                s = COMPLETED - part if left <= d else (left - d) * self.held[i] + part
-            out.append(s)
-        return out
+        return advance_stations(stations, d, self.held)
 
     # ------------------------------------------------------------ actions
     def choices(self, state: State) -> list[tuple[int, float, float, list[tuple[State, float]]]]:
@@ -274,13 +270,6 @@ class _Model:
     def start(self) -> State:
         lay = self.lay
         return (lay.input, *([0] * self.config.grippers), *([EMPTY] * len(lay.stations)))
-
-
-def _gcd_tick(values: list[float]) -> Fraction:
-    fractions = [Fraction(str(v)) for v in values if v > 0]
-    return Fraction(
-        math.gcd(*(f.numerator for f in fractions)), math.lcm(*(f.denominator for f in fractions))
-    )
 
 
 def _generator(lam: float, mu: float, k: int, working: bool) -> np.ndarray:
@@ -693,7 +682,8 @@ class FullInformationPolicy:
         self.gain = self.optimum.parts_per_hour / 3600
         self.fallback = fallback or _first_allowed
         self.fallbacks = 0
-        self._known: dict[State, dict[int, float]] = {}
+        # shared by every policy of this solution (a policy is made anew per episode)
+        self._known = self.optimum.known
 
     def __call__(self, cell: GantryCell) -> int:
         candidates = self._states(cell)

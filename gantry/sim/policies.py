@@ -365,7 +365,7 @@ BASELINES: dict[str, BaselineSpec] = {
     "greedy": BaselineSpec(lambda seed, config: GreedyPolicy(), evaluated=True, paired=True),
     "optimal-cycle": BaselineSpec(
         lambda seed, config: OptimalCyclePolicy(config),
-        exists=lambda config: has_optimal_cycle(config),
+        exists=has_optimal_cycle,
         evaluated=True,
         paired=True,
         prepare=_prepare_cycle,
