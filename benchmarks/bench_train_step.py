@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from gantry.experiments.training import make_env
-from rl import DQNConfig, Trainer
+from rl import DQNConfig, DQNLearner, Trainer
 from rl.torch_reference import TorchReference
 
 STEPS = 3000
@@ -23,9 +23,10 @@ STEPS = 3000
 def filled_trainer(config: DQNConfig, out: str) -> Trainer:
     """A trainer whose memory holds real experiences of the cell (random actions)."""
     trainer = Trainer(make_env("adjusted"), config, out)
+    assert isinstance(trainer.learner, DQNLearner)
     env, rng = trainer.env, np.random.default_rng(0)
     obs, info = env.reset(seed=0)
-    while trainer.memory.size < 20_000:
+    while trainer.learner.memory.size < 20_000:
         action = int(rng.integers(9))
         next_obs, reward, terminated, truncated, info = env.step(action)
         trainer.remember(obs, action, float(reward), next_obs, info, terminated)
@@ -51,14 +52,15 @@ def main() -> None:
     config = DQNConfig()
     with tempfile.TemporaryDirectory() as out:
         trainer = filled_trainer(config, out)
-        reference = TorchReference(trainer.q, config)
+        assert isinstance(trainer.learner, DQNLearner)
+        reference = TorchReference(trainer.learner.q, config)
         batch_rng = np.random.default_rng(1)
 
         def torch_step() -> None:
-            reference.train_step(trainer.memory.sample(config.batch_size, batch_rng))
+            reference.train_step(trainer.learner.memory.sample(config.batch_size, batch_rng))
 
         eager = rate(torch_step)
-        fast = rate(trainer.train_step)
+        fast = rate(trainer.learner.train_step)
         print(f"eager PyTorch train step: {eager:8,.0f} gradient steps/s")
         print(f"numpy train step:         {fast:8,.0f} gradient steps/s")
         print(f"ratio: {fast / eager:.2f}x")
@@ -66,7 +68,7 @@ def main() -> None:
         loop = Trainer(make_env("adjusted"), DQNConfig(min_replay=2_000, episodes=40), out + "/l")
         loop.train(episodes=10)
         start, actions = time.perf_counter(), loop.actions_total
-        steps = loop.gradient_steps
+        steps = loop.learner.gradient_steps
         loop.train(episodes=40)
         seconds = time.perf_counter() - start
         print(

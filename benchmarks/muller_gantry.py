@@ -27,11 +27,11 @@ from typing import Any
 import gymnasium as gym
 
 from gantry.experiments.presets import FAST
-from gantry.experiments.training import make_env
+from gantry.experiments.training import THROUGHPUT, make_env
 from gantry.sim.config import CellConfig
 from gantry.sim.evaluation import Baseline, play
-from rl.dqn import Trainer
 from rl.seeds import episode_seed
+from rl.trainer import Trainer
 from rl.wrapper import RewardMachineEnv
 
 
@@ -64,7 +64,7 @@ def job(task: tuple[str, int, int, int, float]) -> list[dict[str, Any]]:
     )
     rows: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as out:
-        trainer = Trainer(make_env(approach, "thesis", cell), config, out)
+        trainer = Trainer(make_env(approach, "thesis", cell), config, out, score=THROUGHPUT)
         agent = Snapshot(trainer)
 
         def snapshot(record: dict[str, Any]) -> None:

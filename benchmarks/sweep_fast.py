@@ -18,6 +18,7 @@ from typing import Any
 
 from gantry.experiments.learners import TABULAR
 from gantry.experiments.presets import FAST
+from gantry.experiments.settings import RunSettings
 from gantry.experiments.training import LearnedPolicy, run_training
 from gantry.sim.config import CellConfig
 from gantry.sim.evaluation import play
@@ -58,16 +59,17 @@ def run(job: tuple[str, dict[str, Any], Path, float, int]) -> dict[str, Any]:
     learner = change.pop("learner", "dqn")
     base = dataclasses.replace(FAST, **TABULAR) if learner == "tabular" else FAST
     config = dataclasses.replace(base, **change, seed=seed, episodes=10**9)
-    settings = {
-        "approach": "adjusted",
-        "preset": "fast",
-        "crm": "thesis",
-        "learner": learner,
-        "dqn": dataclasses.asdict(config),
-    }
+    settings = RunSettings(
+        approach="adjusted",
+        preset="fast",
+        crm="thesis",
+        dqn=config,
+        learner=learner,
+        minutes=minutes,
+    )
     out.mkdir(parents=True, exist_ok=False)
-    (out / "settings.json").write_text(json.dumps(settings, indent=2))
-    run_training(out, settings, config, minutes, every=0)
+    settings.write(out)
+    run_training(out, settings, every=0)
     policy = LearnedPolicy(out)
     start, count = SCORE_EPISODES
     cell = CellConfig()

@@ -12,15 +12,15 @@ import statistics
 import sys
 from pathlib import Path
 
-from gantry.sim.cellfile import run_cell
+from gantry.experiments.settings import RunSettings
 from gantry.sim.evaluation import Baseline, play
 from rl.seeds import episode_seeds
 
 
 def first_beat(run: Path) -> tuple[str, float, str]:
-    settings = json.loads((run / "settings.json").read_text())
-    cell = run_cell(settings, str(run / "settings.json"))
-    seeds = episode_seeds("review", settings["dqn"]["review_episodes"])
+    settings = RunSettings.read(run)
+    cell = settings.cell_config(str(run / "settings.json"))
+    seeds = episode_seeds("review", settings.dqn.review_episodes)
     greedy = Baseline("greedy", cell)
     env = greedy.make_env(cell)
     target = statistics.fmean(play(greedy, cell, s, env).throughput for s in seeds)

@@ -1,5 +1,6 @@
 """The RL layer: a reward-machine wrapper for any Gymnasium environment, counterfactual
-experiences (thesis CRM and exact CRM), DQN and tabular Q-learning.
+experiences (thesis CRM and exact CRM), one training loop (``Trainer``) over a learner
+interface (``Learner``) that the DQN and tabular Q-learning implement.
 
 Names are imported on first use, so that ``import rl.seeds`` (say) stays light.
 """
@@ -11,18 +12,30 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from rl.deep_agents import DeepAgent, DeepConfig
-    from rl.dqn import DQNConfig, Trainer
+    from rl.dqn import DQNConfig, DQNLearner
     from rl.errors import RLError
-    from rl.qlearning import QLearningConfig, QTable, greedy_episode, train_q_learning
+    from rl.learner import Learner
+    from rl.qlearning import (
+        QLearningConfig,
+        QTable,
+        TabularLearner,
+        greedy_episode,
+        train_q_learning,
+    )
     from rl.replay import ReplayMemory
+    from rl.trainer import Rate, Trainer
     from rl.wrapper import ExactCounterfactuals, Experience, RewardMachineEnv
 
 _WHERE = {
     "DeepAgent": "rl.deep_agents",
     "DeepConfig": "rl.deep_agents",
     "DQNConfig": "rl.dqn",
-    "Trainer": "rl.dqn",
+    "DQNLearner": "rl.dqn",
+    "Learner": "rl.learner",
+    "Rate": "rl.trainer",
+    "Trainer": "rl.trainer",
     "RLError": "rl.errors",
+    "TabularLearner": "rl.qlearning",
     "QLearningConfig": "rl.qlearning",
     "QTable": "rl.qlearning",
     "greedy_episode": "rl.qlearning",
@@ -35,15 +48,19 @@ _WHERE = {
 
 __all__ = [
     "DQNConfig",
+    "DQNLearner",
     "DeepAgent",
     "DeepConfig",
     "ExactCounterfactuals",
     "Experience",
+    "Learner",
     "QLearningConfig",
     "QTable",
     "RLError",
+    "Rate",
     "ReplayMemory",
     "RewardMachineEnv",
+    "TabularLearner",
     "Trainer",
     "greedy_episode",
     "train_q_learning",

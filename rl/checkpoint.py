@@ -7,7 +7,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from rl.errors import RLError
+from rl.errors import RunDamaged
 
 
 def save_atomic(state: dict[str, Any], path: str | Path) -> None:
@@ -53,15 +53,13 @@ def write_text_atomic(path: str | Path, text: str) -> None:
         raise
 
 
-class CheckpointDamaged(RLError, ValueError):
+class CheckpointDamaged(RunDamaged):
     """A file that :func:`save_atomic` wrote whole is no longer whole."""
 
 
 def load(path: str | Path) -> dict[str, Any]:
     """What :func:`save_atomic` wrote; :class:`CheckpointDamaged` names a file that is
     empty, cut short or otherwise not a PyTorch file (rather than the reader's error)."""
-    import pickle
-
     import torch
 
     source = Path(path)
@@ -70,7 +68,7 @@ def load(path: str | Path) -> dict[str, Any]:
         raise CheckpointDamaged(f"{source} is empty (0 bytes): it was cut outside training")
     try:
         state: dict[str, Any] = torch.load(source, map_location="cpu", weights_only=False)
-    except (EOFError, RuntimeError, pickle.UnpicklingError, OSError) as error:
+    except Exception as error:  # whatever a foreign or garbled pickle raises
         # save_atomic writes whole files only, so a file that reads as cut short or
         # garbled was changed after it was written (a copy cut off, a full disk)
         first = str(error).splitlines()[0].split(". ")[0] if str(error) else type(error).__name__

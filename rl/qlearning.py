@@ -1,21 +1,27 @@
 """Tabular Q-learning with counterfactual experiences (original and adjusted CRM):
-``train_q_learning`` for small examples, :class:`TabularTrainer` with the DQN's
-training loop (model selection, checkpoints, metrics) for the experiments."""
+``train_q_learning`` for small examples, and :class:`TabularLearner`, a learner of
+:class:`rl.trainer.Trainer`'s loop (model selection, checkpoints, metrics) for the
+experiments."""
 
 from __future__ import annotations
 
 import random
+import zipfile
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from rl.dqn import Trainer
+from rl.errors import RunDamaged
+from rl.learner import Learner, Rows
 from rl.tabular import q_step
 from rl.wrapper import Experience, RewardMachineEnv
+
+if TYPE_CHECKING:
+    from rl.dqn import DQNConfig
 
 
 def _key(observation: NDArray[np.float32]) -> Hashable:
@@ -122,25 +128,33 @@ def greedy_episode(env: RewardMachineEnv, table: QTable, seed: int) -> dict[str,
     return {"return": total, "steps": steps, "meets_muller": meets, "inf_set": sorted(inf)}
 
 
-class TabularTrainer(Trainer):
+class TabularLearner(Learner):
     """SMDP Q-learning (``gamma ** duration``) with the same experiences as the DQN,
     counterfactual ones included, on a finite observation space: a table with one row
-    of Q-values per observed network input. Everything else (acting, epsilon, model
-    selection, checkpoints, metrics) is :class:`rl.dqn.Trainer`'s.
-
-    ``config.alpha`` is the step size; epsilon must fall per action
-    (``epsilon_decay_actions`` > 0), as there is no replay memory to wait for.
+    of Q-values per observed network input, updated as each experience comes
+    (:func:`rl.tabular.q_step`). ``config.alpha`` is the step size; epsilon must fall
+    per action (``epsilon_decay_actions`` > 0), as there is no replay memory to wait for.
     """
 
-    def _build_learner(self) -> None:
-        if self.config.epsilon_decay_actions <= 0:
+    model_file: ClassVar[str] = "application_model.npz"
+
+    def __init__(
+        self,
+        config: DQNConfig,
+        input_size: int,
+        n_actions: int,
+        rng: random.Random,
+        np_rng: np.random.Generator,
+    ) -> None:
+        super().__init__(config, input_size, n_actions, rng, np_rng)
+        if config.epsilon_decay_actions <= 0:
             raise ValueError("the tabular learner needs epsilon_decay_actions > 0")
-        if not 0 < self.config.alpha <= 1:
-            raise ValueError(f"alpha must be in (0, 1], not {self.config.alpha}")
+        if not 0 < config.alpha <= 1:
+            raise ValueError(f"alpha must be in (0, 1], not {config.alpha}")
         self.table: dict[bytes, NDArray[np.float64]] = {}
         self.application_table: dict[bytes, NDArray[np.float64]] = {}
         self.updates = 0
-        self._zeros = np.zeros(self.n_actions)
+        self._zeros = np.zeros(n_actions)
 
     def _row(self, x: NDArray[np.float32]) -> NDArray[np.float64]:
         key = x.tobytes()
@@ -154,75 +168,39 @@ class TabularTrainer(Trainer):
             [self.table.get(np.asarray(x, np.float32).tobytes(), self._zeros) for x in inputs]
         ).astype(np.float32)
 
-    def remember(
-        self,
-        obs: NDArray[Any],
-        action: int,
-        reward: float,
-        next_obs: NDArray[Any],
-        info: dict[str, Any],
-        terminated: bool,
-        cut: bool = False,
-        expert: int = -1,
-    ) -> int:
+    def add(
+        self, rows: Rows, experts: NDArray[np.int64] | None, masks: NDArray[np.bool_] | None
+    ) -> None:
         c = self.config
-        if c.approach == "basic":
-            rows = (
-                np.asarray(obs, np.float32)[None],
-                np.array([action]),
-                np.array([reward], np.float32),
-                np.asarray(next_obs, np.float32)[None],
-                np.array([terminated or cut]),
-                np.array([float(info.get("duration", 1.0))], np.float32),
-            )
-        else:
-            rows = self.experience_rows(info, cut)
         for x, a, r, nx, terminal, d in zip(*rows, strict=True):
             discount = c.gamma ** float(d) if c.time_discount else c.gamma
             future = None if terminal else float(self._row(nx).max())
             q_step(self._row(x), int(a), float(r), future, discount, c.alpha)
         self.updates += len(rows[1])
-        return len(rows[1])
 
-    def learn(self) -> float | None:
-        return None  # remember() learned already
-
-    def update_target(self) -> None:
-        pass  # the table bootstraps from itself
-
-    def keep_application(self) -> None:
+    def keep(self) -> None:
         self.application_table = {k: v.copy() for k, v in self.table.items()}
 
+    def save(self, folder: Path) -> None:
+        save_table(
+            self.application_table, self.input_size, self.n_actions, folder / self.model_file
+        )
+
     @property
-    def experiences_total(self) -> int:
+    def experiences(self) -> int:
         return self.updates
 
-    @property
-    def memory_fills(self) -> int:
-        return 0
-
-    def learner_state(self) -> dict[str, Any]:
+    def state(self) -> dict[str, Any]:
         return {
             "table": {k: v.copy() for k, v in self.table.items()},
             "application_table": {k: v.copy() for k, v in self.application_table.items()},
             "updates": self.updates,
         }
 
-    def load_learner_state(self, state: dict[str, Any]) -> None:
+    def load_state(self, state: dict[str, Any]) -> None:
         self.table = {k: np.array(v) for k, v in state["table"].items()}
         self.application_table = {k: np.array(v) for k, v in state["application_table"].items()}
         self.updates = state["updates"]
-
-    def save_application(self) -> None:
-        save_table(
-            self.application_table,
-            self.input_size,
-            self.n_actions,
-            self.out / "application_model.npz",
-        )
-
-    def write_memory_statistics(self, moment: str) -> None:
-        pass  # no replay memory
 
 
 class TableModel:
@@ -254,5 +232,14 @@ def save_table(
 
 
 def load_table(path: Path) -> TableModel:
-    with np.load(path) as data:
-        return TableModel(data["inputs"], data["values"])
+    """A table written by :func:`save_table`; :class:`RunDamaged` names a file that is
+    not one."""
+    try:
+        with np.load(path) as data:
+            return TableModel(data["inputs"], data["values"])
+    except OSError:
+        if not path.exists():
+            raise
+        raise RunDamaged(f"{path} is not a Q-table: numpy cannot read it") from None
+    except (KeyError, ValueError, TypeError, zipfile.BadZipFile) as error:
+        raise RunDamaged(f"{path} is not a Q-table: {error}") from error

@@ -45,3 +45,9 @@ def stream_of(seed: int) -> Stream:
     if not 1 <= code <= len(STREAMS):
         raise ValueError(f"seed {seed} belongs to no stream")
     return STREAMS[code - 1]
+
+
+def review_seeds(n: int) -> list[int]:
+    """The seeds of the ``n`` review episodes model selection plays (a stream of
+    their own, disjoint from training, validation and long runs)."""
+    return episode_seeds("review", n)

@@ -21,10 +21,11 @@ from gantry.experiments.presets import (
     greedy_guide,
     greedy_reference,
 )
-from gantry.experiments.training import make_env, selection_text, train_main
+from gantry.experiments.training import THROUGHPUT, make_env, selection_text, train_main
 from gantry.sim.cellfile import load_cell
 from rl import DQNConfig, RewardMachineEnv, Trainer
-from rl.dqn import paired_difference, review_seeds
+from rl.seeds import review_seeds
+from rl.trainer import paired_difference
 from tests.test_rl import read_metrics as records
 
 
@@ -121,7 +122,7 @@ def test_exploration_follows_the_guide_when_told_to(tmp_path: Path) -> None:
         return greedy_guide(env, info)
 
     config = small(episodes=1, epsilon_decay_actions=10**9, guide_probability=1.0)
-    Trainer(make_env("adjusted"), config, tmp_path, guide=guide).train()
+    Trainer(make_env("adjusted"), config, tmp_path, guide=guide, score=THROUGHPUT).train()
     row = records(tmp_path)[0]
     assert len(calls) == row["steps"]  # every action explored, every one the guide's
     assert row["errors"] == 0 and row["throughput"] > 80  # greedy's level, not random's
@@ -178,7 +179,7 @@ def test_the_livelock_guard_cuts_the_loop_and_stores_it_as_terminal(tmp_path: Pa
     trainer.train()
     rows = records(tmp_path)
     assert [r["steps"] for r in rows] == [12, 12] and all(r["livelock"] for r in rows)
-    terminal = trainer.memory.terminals[: trainer.memory.size]
+    terminal = trainer.learner.memory.terminals[: trainer.learner.memory.size]
     assert list(np.flatnonzero(terminal)) == [11, 23]  # the last ride of each loop
     # without the guard the same rides fill the whole 200-action episode
     Trainer(Ring(), DQNConfig(**{**config.__dict__, "livelock_actions": 0}), tmp_path / "n",
@@ -356,8 +357,8 @@ def test_real_experiences_carry_the_guides_action(tmp_path: Path) -> None:
     env = make_env("adjusted", "thesis", load_cell("flow-shop"))
     trainer = Trainer(env, config, tmp_path, guide=greedy_guide)
     trainer.train()
-    size = trainer.memory.size
-    experts = trainer.memory.experts[:size]
+    size = trainer.learner.memory.size
+    experts = trainer.learner.memory.experts[:size]
     steps = records(tmp_path)[0]["steps"]
     assert size == 3 * steps and (experts >= 0).sum() == steps  # one labelled row a step
     assert (experts[::3] >= 0).all()  # the real machine state's row comes first
@@ -523,11 +524,11 @@ def test_act_mask_bootstraps_over_each_experiences_own_allowed_actions(tmp_path:
     env = make_env("adjusted", "thesis", load_cell("three-stations"))
     assert isinstance(env, RewardMachineEnv)
     trainer = Trainer(env, small(act_mask=True, crm_samples=5), tmp_path)
-    assert env.masks_recorded and trainer._bootstrap == "neg-inf"
+    assert env.masks_recorded and trainer.learner.bootstrap == "neg-inf"
     _, info = env.reset(seed=2)
     _, _, _, _, info = env.step(int(np.flatnonzero(info["action_mask"])[0]))
     stored = trainer.remember(np.zeros(1), 0, 0.0, np.zeros(1), info, False)
-    masks = trainer.memory.next_masks[:stored]
+    masks = trainer.learner.memory.next_masks[:stored]
     for experience, mask in zip(info["experiences"], masks, strict=True):
         if experience.terminal:
             assert mask.all()
@@ -536,10 +537,10 @@ def test_act_mask_bootstraps_over_each_experiences_own_allowed_actions(tmp_path:
             assert mask.tolist() == env.labelling.action_mask(u, info["state"])  # type: ignore[attr-defined]
     # counterfactual grippers allow other actions than the real ones
     assert len({m.tobytes() for m in masks}) > 1
-    batch = trainer.memory.sample(8, np.random.default_rng(0))
+    batch = trainer.learner.memory.sample(8, np.random.default_rng(0))
     assert "next_masks" in batch
     plain = Trainer(make_env("adjusted"), small(), tmp_path / "plain")
-    assert not plain.env.masks_recorded and plain._bootstrap == "none"  # type: ignore[attr-defined]
+    assert not plain.env.masks_recorded and plain.learner.bootstrap == "none"  # type: ignore[attr-defined]
 
 
 def test_act_mask_needs_the_allowed_actions(tmp_path: Path) -> None:

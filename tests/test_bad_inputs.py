@@ -133,6 +133,13 @@ def _damaged(what: str) -> Callable[[Path, Path], Path]:
             (copy / "settings.json").write_text('{"approach": "adj')
         elif what == "metrics-corrupt":
             (copy / "metrics.jsonl").write_text("{broken\n")
+        elif what == "checkpoint-incomplete":
+            import torch
+
+            torch.save({"format": 2}, copy / "checkpoint.pt")
+        elif what == "settings-foreign":
+            settings = json.loads((copy / "settings.json").read_text())
+            (copy / "settings.json").write_text(json.dumps({**settings, "approach": "clever"}))
         return copy
 
     return make
@@ -144,6 +151,8 @@ RESUME = [
     ("checkpoint-truncated", "checkpoint.pt is damaged or cut short ("),
     ("settings-truncated", "settings.json cannot be read"),
     ("metrics-corrupt", "line 1: not the record of episode 0"),
+    ("checkpoint-incomplete", "checkpoint.pt is not a checkpoint of this run: KeyError"),
+    ("settings-foreign", "approach: must be one of adjusted, original, basic, not 'clever'"),
 ]
 
 
@@ -188,18 +197,29 @@ def test_gantry_eval(
     assert message in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize("damage", ["garbage-model", "no-settings"])
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        ("garbage-model", "application_model.pt is damaged or cut short"),
+        ("foreign-model", "application_model.pt is not a model of this network"),
+        ("no-settings", "settings.json cannot be read"),
+    ],
+)
 def test_gantry_eval_of_a_damaged_run(
-    damage: str, trained: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    damage: str, message: str, trained: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     copy = _copy(trained, tmp_path / "copy")
     if damage == "garbage-model":
         (copy / "application_model.pt").write_bytes(b"not a model")
+    elif damage == "foreign-model":
+        import torch
+
+        torch.save({"0.weight": torch.zeros(3, 3)}, copy / "application_model.pt")
     else:
         (copy / "settings.json").unlink()
     assert eval_main([str(copy), "--episodes", "2", "--hours", "0.1"]) == 2
     err = capsys.readouterr().err
-    assert "cannot load the trained run" in err and "Traceback" not in err
+    assert "cannot load the trained run" in err and message in err and "Traceback" not in err
 
 
 COMPARE = [

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from gantry.experiments.settings import RunSettings
 from gantry.experiments.training import run_training, train_main
 from rl.checkpoint import load
 from rl.dqn import DQNConfig
@@ -62,11 +63,11 @@ if mode == "save":
                 time.sleep(600)
         real(src, dst)
     os.replace = replace
+from gantry.experiments.settings import RunSettings
 from gantry.experiments.training import run_training
-from rl.dqn import DQNConfig
 out.mkdir()
 (out / "settings.json").write_text(json.dumps(settings))
-run_training(out, settings, DQNConfig(**settings["dqn"]), every=0)
+run_training(out, RunSettings.from_json(settings), every=0)
 """
 
 
@@ -86,7 +87,7 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("faults") / "whole"
     out.mkdir()
     (out / "settings.json").write_text(json.dumps(SETTINGS))
-    assert run_training(out, SETTINGS, CONFIG, every=0) == 0
+    assert run_training(out, RunSettings.from_json(SETTINGS), every=0) == 0
     return out
 
 

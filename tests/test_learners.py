@@ -26,7 +26,7 @@ def test_a_new_learner_is_one_registration(tmp_path: Path, monkeypatch: pytest.M
 
     spec = LearnerSpec(
         help="the DQN with a short warm-up",
-        trainer="rl.dqn:Trainer",
+        learner="rl.dqn:DQNLearner",
         model_file="application_model.pt",
         loader="gantry.experiments.learners:load_network",
         preset_changes={"min_replay": 100},

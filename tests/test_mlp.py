@@ -103,11 +103,12 @@ def test_adam_steps_equal_pytorch() -> None:
 
 
 def test_a_diverged_loss_stops_training_with_a_message(tmp_path: Any) -> None:
-    from rl.dqn import Trainer, TrainingDiverged
+    from rl.dqn import TrainingDiverged
+    from rl.trainer import Trainer
     from tests.test_rl import gantry_env, small_config
 
     trainer = Trainer(gantry_env(), small_config(min_replay=50), tmp_path)
-    trainer.q.flat[:] = np.inf
+    trainer.learner.q.flat[:] = np.inf
     with pytest.raises(TrainingDiverged, match="diverged"):
         trainer.train()
 
@@ -164,7 +165,7 @@ def test_basic_model2_has_no_mask_anywhere(tmp_path: Any) -> None:
     """The thesis's basicModel2 may choose invalid actions: they are errors."""
     import gymnasium as gym
 
-    from rl.dqn import Trainer
+    from rl.trainer import Trainer
     from tests.test_rl import read_metrics, small_config
 
     config = thesis_preset("basic", "basicModel2")

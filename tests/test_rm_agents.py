@@ -129,7 +129,8 @@ def test_the_dqn_shapes_the_machine_reward_of_every_experience(tmp_path: Any) ->
     """With shaping_gamma the DQN (and the tabular trainer on its loop) learns from
     r + gamma**duration * Phi(u') - Phi(u), on a non-gantry world (the office)."""
     from rl.domains import office
-    from rl.dqn import DQNConfig, Trainer
+    from rl.dqn import DQNConfig
+    from rl.trainer import Trainer
 
     machine = office.office_machine("coffee")
     env = RewardMachineEnv(

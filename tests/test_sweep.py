@@ -61,7 +61,7 @@ def test_points_are_expanded_named_and_checked(tmp_path: Path) -> None:
     assert "approach-adjusted__cell-flow-line__preset-fast__episodes-2__seed-1" in names
     last = sweep.points[-1]
     assert last.values["dqn"] == {"learning_rate": 0.0003} and last.values["seed"] == 7
-    assert "--set" in last.argv(tmp_path) and "learning_rate=0.0003" in last.argv(tmp_path)
+    assert last.spec.dqn == {"learning_rate": 0.0003} and last.spec.seed == 7
     tiny = load_sweep(write(tmp_path, TINY, "tiny.toml"))
     assert tiny.fingerprint() == load_sweep(tmp_path / "tiny.toml").fingerprint()
     assert tiny.fingerprint() != sweep.fingerprint()
@@ -72,7 +72,9 @@ def test_points_are_expanded_named_and_checked(tmp_path: Path) -> None:
     [
         (("episodes = 2", "episodes = 2\nminutes = 1.0"), "exactly one budget"),
         (("episodes = 2", ""), "exactly one budget"),
-        (('preset = "fast"', 'preset = "quick"'), "'quick' is not one of the adjusted"),
+        (('preset = "fast"', 'preset = "quick"'), "preset 'quick' is not one of the adjusted"),
+        (("episodes = 2", "episodes = 0"), "episodes must be at least 1, not 0"),
+        (("episodes = 2", "minutes = -1.0"), "minutes must be a positive number"),
         (("seed = [0, 1]", "seed = [0, 0]"), "two points are the same"),
         (("seed = [0, 1]", "seed = []"), "grid.seed: must be a non-empty list"),
         (("seed = [0, 1]", "colour = [1]"), "colour: unknown key"),

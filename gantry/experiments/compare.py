@@ -24,8 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gantry.errors import GantryError
+from gantry.experiments.settings import RunSettings
 from gantry.sim.cell import action_names
-from gantry.sim.cellfile import run_cell
 from gantry.sim.config import ConfigError
 from gantry.sim.env import observation_labels
 
@@ -356,9 +356,9 @@ def memory_tables(run_dir: Path) -> str | None:
     if not path.exists():
         return None
     stats = json.loads(path.read_text())
-    settings = json.loads((run_dir / "settings.json").read_text())
-    machine = settings["approach"] != "basic"  # inputs carry a machine state
-    labels = observation_labels(run_cell(settings), include_grippers=not machine)
+    settings = RunSettings.read(run_dir)
+    machine = settings.approach != "basic"  # inputs carry a machine state
+    labels = observation_labels(settings.cell_config(), include_grippers=not machine)
     counts = ["this input", "all machine states"] if machine else ["count"]
     lines = [f"# Replay memory of {run_dir.name}", ""]
     for moment, title in (("first_fill", "first full memory"), ("end", "end of training")):

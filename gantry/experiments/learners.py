@@ -1,7 +1,8 @@
 """The learners ``gantry-train`` can use: adding one is one entry of :data:`LEARNERS`.
 
 Light on purpose (the parsers read it before numpy or torch load): a learner names its
-trainer class and its model loader by module path, imported when a run starts."""
+learner class (an :class:`rl.learner.Learner`) and its model loader by module path,
+imported when a run starts."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ if TYPE_CHECKING:
     import gymnasium as gym
     from numpy.typing import NDArray
 
-    from rl.dqn import Trainer
+    from gantry.experiments.settings import RunSettings
+    from rl.learner import Learner
 
 #: ``forward(observation) -> Q-values`` and whether the agent acts only among the mask.
 Loaded = tuple[Callable[[Any], "NDArray[Any]"], bool]
@@ -23,15 +25,17 @@ Loaded = tuple[Callable[[Any], "NDArray[Any]"], bool]
 
 @dataclass(frozen=True)
 class LearnerSpec:
-    """A learner of the cell: its trainer (a subclass of :class:`rl.dqn.Trainer`), the
-    file its run keeps as the application model, and how that file is loaded."""
+    """A learner of the cell: its class (an :class:`rl.learner.Learner`, which
+    :class:`rl.trainer.Trainer`'s loop trains), the file its run keeps as the
+    application model, and how that file is loaded."""
 
     help: str
-    #: "module:Class" of the trainer
-    trainer: str
-    #: the application model's file in the run folder
+    #: "module:Class" of the learner
+    learner: str
+    #: the application model's file in the run folder (the learner's ``model_file``)
     model_file: str
-    #: "module:function" ``(out, settings, env) -> (forward, masked)``
+    #: "module:function" ``(out, settings, env) -> (forward, masked)`` (``settings``:
+    #: the run's :class:`~gantry.experiments.settings.RunSettings`)
     loader: str
     #: what it changes in the approach's preset
     preset_changes: Mapping[str, Any] = field(default_factory=dict)
@@ -52,13 +56,13 @@ TABULAR: dict[str, Any] = {
 LEARNERS: dict[str, LearnerSpec] = {
     "dqn": LearnerSpec(
         help="the DQN of rl.dqn (the thesis's)",
-        trainer="rl.dqn:Trainer",
+        learner="rl.dqn:DQNLearner",
         model_file="application_model.pt",
         loader="gantry.experiments.learners:load_network",
     ),
     "tabular": LearnerSpec(
         help="SMDP Q-learning on the cell's finite observations (adjusted only)",
-        trainer="rl.qlearning:TabularTrainer",
+        learner="rl.qlearning:TabularLearner",
         model_file="application_model.npz",
         loader="gantry.experiments.learners:load_table",
         preset_changes=TABULAR,
@@ -75,13 +79,13 @@ def _named(path: str) -> Any:
     return getattr(importlib.import_module(module), name)
 
 
-def trainer_class(learner: str) -> type[Trainer]:
-    cls: type[Trainer] = _named(LEARNERS[learner].trainer)
+def learner_class(learner: str) -> type[Learner]:
+    cls: type[Learner] = _named(LEARNERS[learner].learner)
     return cls
 
 
 def load_application(
-    learner: str, out: Path, settings: dict[str, Any], env: gym.Env[Any, int]
+    learner: str, out: Path, settings: RunSettings, env: gym.Env[Any, int]
 ) -> Loaded:
     """The run's application model, as its learner loads it."""
     loaded: Loaded = _named(LEARNERS[learner].loader)(out, settings, env)
@@ -98,12 +102,12 @@ def refused(learner: str, spec: Any, resume: bool = False) -> str | None:
     return None
 
 
-def load_network(out: Path, settings: dict[str, Any], env: gym.Env[Any, int]) -> Loaded:
+def load_network(out: Path, settings: RunSettings, env: gym.Env[Any, int]) -> Loaded:
     import numpy as np
 
-    from rl.dqn import DQNConfig, load_model
+    from rl.dqn import load_model
 
-    config = DQNConfig(**settings["dqn"])
+    config = settings.dqn
     space = env.observation_space
     assert space.shape is not None
     inputs, actions = int(space.shape[0]), int(env.action_space.n)  # type: ignore[attr-defined]
@@ -111,7 +115,7 @@ def load_network(out: Path, settings: dict[str, Any], env: gym.Env[Any, int]) ->
     return (lambda obs: net.forward(np.asarray(obs, np.float32)[None])[0]), config.acts_masked
 
 
-def load_table(out: Path, settings: dict[str, Any], env: gym.Env[Any, int]) -> Loaded:
+def load_table(out: Path, settings: RunSettings, env: gym.Env[Any, int]) -> Loaded:
     from rl.qlearning import load_table as read
 
     table = read(out / LEARNERS["tabular"].model_file)

@@ -46,7 +46,8 @@ from gantry.sim.config import CellConfig
 from gantry.sim.env import GantryEnv
 from gantry.sim.evaluation import Baseline, cell_of, play
 from gantry.sim.policies import GreedyPolicy
-from rl.dqn import Approach, DQNConfig, review_seeds
+from rl.dqn import Approach, DQNConfig
+from rl.seeds import review_seeds
 
 #: Each approach's presets from the thesis (and ``fast``, found here).
 PRESETS: dict[str, tuple[str, ...]] = {

@@ -76,18 +76,10 @@ class Point:
     name: str
     values: dict[str, Any]
 
-    def argv(self, out: Path) -> list[str]:
-        """gantry-train's arguments for this point."""
-        args: list[str] = []
-        for key, value in self.values.items():
-            if key == "dqn":
-                for field, v in value.items():
-                    args += ["--set", f"{field}={json.dumps(v)}"]
-            elif key == "double_dqn":
-                args += ["--double-dqn"] if value else []
-            else:
-                args += [f"--{key}", str(value)]
-        return [*args, "--out", str(out)]
+    @property
+    def spec(self) -> RunSpec:
+        """What the point trains."""
+        return RunSpec.from_values(self.values)
 
     @property
     def group(self) -> str:
@@ -236,25 +228,22 @@ def _values(table: Any, where: str, folder: Path) -> dict[str, Any]:
 
 
 def _complete(values: dict[str, Any], where: str) -> None:
-    from gantry.experiments.presets import check_preset
+    """A point's checks: gantry-train's (:func:`gantry.experiments.training.check_spec`)
+    and the sweep's own rule, that a point states its budget (an auto point may leave
+    it to the preset)."""
+    from gantry.experiments.training import check_spec
 
-    approach = values.setdefault("approach", "adjusted")
-    if (problem := check_preset(approach, values.get("preset", "thesis"))) is not None:
-        raise SweepError(f"{where}: {problem}")
+    values.setdefault("approach", "adjusted")
+    try:
+        check_spec(RunSpec.from_values(values), name=str)
+    except SpecError as error:
+        raise SweepError(f"{where}: {error}") from None
     given = sum(b in values for b in BUDGETS)
     if given > 1 or (given == 0 and values.get("preset") != "auto"):
         raise SweepError(
             f"{where}: needs exactly one budget: episodes, minutes or actions "
             "(preset auto: at most one)"
         )
-    if (
-        values.get("episodes", 1) < 1
-        or values.get("actions", 1) < 1
-        or not 0 < values.get("minutes", 1) < math.inf
-    ):
-        raise SweepError(f"{where}: the budget must be positive")
-    if values.get("seed", 0) < 0:
-        raise SweepError(f"{where}: seed: must be non-negative")
 
 
 def _name(values: dict[str, Any]) -> str:
@@ -708,11 +697,10 @@ def _best_bound(point: Path, evaluation: dict[str, Any]) -> float:
     the point's cell, as gantry-eval would)."""
     if "bound" in evaluation:
         return float(evaluation["bound"]["best"])
+    from gantry.experiments.settings import RunSettings
     from gantry.experiments.training import bounds_of
-    from gantry.sim.cellfile import run_cell
 
-    settings = point / "settings.json"
-    cell = run_cell(json.loads(settings.read_text()), str(settings))
+    cell = RunSettings.read(point).cell_config(str(point / "settings.json"))
     return float(bounds_of(cell, "optimal-cycle" in evaluation.get("baselines", ()))["best"])
 
 

@@ -10,17 +10,16 @@ import itertools
 import json
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from pickle import UnpicklingError
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from gantry.errors import INTERRUPTED
-from gantry.experiments.learners import LEARNERS, load_application, refused, trainer_class
+from gantry.errors import INTERRUPTED, GantryError
+from gantry.experiments.learners import LEARNERS, learner_class, load_application, refused
 from gantry.experiments.options import APPROACHES, eval_parser, extra_missing, train_parser
 from gantry.experiments.presets import (
     auto_budget,
@@ -30,12 +29,13 @@ from gantry.experiments.presets import (
     greedy_reference,
     thesis_preset,
 )
+from gantry.experiments.settings import RunSettings
 from gantry.experiments.spec import BUDGETS, RUN_FIELDS, RunSpec, SpecError, flag
 from gantry.rm.counterfactual import GantryCounterfactuals
 from gantry.rm.labelling import GantryLabelling
 from gantry.rm.machine import CellNaming, machine_for, state_features
 from gantry.sim.cell import CellState, GantryCell
-from gantry.sim.cellfile import cell_settings, run_cell
+from gantry.sim.cellfile import cell_settings
 from gantry.sim.config import CellConfig, ConfigError, Distribution
 from gantry.sim.env import GantryEnv
 from gantry.sim.evaluation import (
@@ -51,17 +51,27 @@ from gantry.sim.policies import BASELINES as POLICY_SPECS
 from gantry.sim.policies import evaluated_baselines, paired_baselines
 from gantry.sim.progress import Progress
 from rl import DQNConfig, RewardMachineEnv
-from rl.checkpoint import write_text_atomic
-from rl.dqn import Trainer, TrainingDiverged, check_config, override_value
+from rl.dqn import TrainingDiverged, check_config, override_value
+from rl.errors import RLError
 from rl.seeds import episode_seed, episode_seeds
+from rl.trainer import Rate, Trainer
 
-#: What torch.load, pickle and json raise on a truncated, empty or foreign file.
-UNREADABLE = (OSError, ValueError, KeyError, TypeError, RuntimeError, EOFError, UnpicklingError)
+#: What reading a run folder back raises: each package's root (a settings.json, cell,
+#: checkpoint, log or model that cannot be read names its file) and the file system's.
+UNREADABLE = (GantryError, RLError, OSError)
 #: The options that define a run, which --resume takes from its settings.json.
 #: The options a resumed run may not change (its settings.json holds them).
 RUN_OPTIONS = tuple(flag(name) for name in RUN_FIELDS)
 #: The files of a run folder: a folder holding any of them is never trained into anew.
 RUN_FILES = ("settings.json", "metrics.jsonl", "checkpoint.pt", "application_model.pt")
+
+
+def _delivered(reward: float, info: Mapping[str, Any]) -> float:
+    return 1.0 if info.get("delivered") else 0.0
+
+
+#: The cell's score of an episode: parts delivered per hour of simulated time.
+THROUGHPUT = Rate(count=_delivered, per=3600.0)
 
 
 def make_env(
@@ -168,26 +178,24 @@ def train(spec: RunSpec, out: Path, resume: bool = False, tensorboard: bool = Fa
         except ConfigError as error:
             raise SpecError(f"--cell: {error}") from None
     config = _train_config(spec, resume, cell_config)
-    settings: dict[str, Any] = {
-        "approach": spec.approach,
-        "preset": spec.preset,
-        "crm": spec.crm,
-        "learner": spec.learner,
-        "minutes": spec.minutes,
-        # gantry's own part of the auto rule (gantry.experiments.presets): masks without dead ends
-        "deadlock_guard": spec.preset == "auto",
-        "dqn": dataclasses.asdict(config),
-    }
-    if cell is not None:
-        settings["cell"] = cell
+    settings = RunSettings(
+        approach=spec.approach,
+        preset=spec.preset,
+        crm=spec.crm,
+        dqn=config,
+        learner=spec.learner,
+        minutes=spec.minutes,
+        deadlock_guard=spec.preset == "auto",
+        cell=cell,
+    )
     restart = rewrite = False
     if resume:
-        settings, config, restart, rewrite, cell_config = _resumed(spec, out, config)
+        settings, restart, rewrite, cell_config = _resumed(spec, out, config)
     else:
         _new_run_folder(out)
-        write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
+        settings.write(out)
     if rewrite:
-        write_text_atomic(out / "settings.json", json.dumps(settings, indent=2))
+        settings.write(out)
     if restart:
         for name in (*RUN_FILES[1:], "application_model.npz", "memory_stats.json"):
             (out / name).unlink(missing_ok=True)
@@ -195,26 +203,30 @@ def train(spec: RunSpec, out: Path, resume: bool = False, tensorboard: bool = Fa
     return run_training(
         out,
         settings,
-        config,
-        settings.get("minutes"),
         resume=resume and not restart,
         tensorboard=tensorboard,
         cell=cell_config,
     )
 
 
-def _check_spec(spec: RunSpec, tensorboard: bool) -> None:
-    """The checks of a run's options that their types cannot make."""
+def check_spec(spec: RunSpec, name: Callable[[str], str] = flag) -> None:
+    """The checks of a run's options that their types cannot make, for gantry-train and
+    sweep files alike: :class:`SpecError` names the option as ``name(field)`` writes it
+    (default: gantry-train's flag; a sweep file: the key)."""
     if (problem := check_preset(spec.approach, spec.preset)) is not None:
-        raise SpecError(f"--{problem}")
+        raise SpecError(f"{name('preset')} {problem.removeprefix('preset ')}")
     if spec.episodes is not None and spec.episodes < 1:
-        raise SpecError(f"--episodes must be at least 1, not {spec.episodes}")
+        raise SpecError(f"{name('episodes')} must be at least 1, not {spec.episodes}")
     if spec.actions is not None and spec.actions < 1:
-        raise SpecError(f"--actions must be at least 1, not {spec.actions}")
+        raise SpecError(f"{name('actions')} must be at least 1, not {spec.actions}")
     if spec.minutes is not None and not (0 < spec.minutes < float("inf")):
-        raise SpecError(f"--minutes must be a positive number, not {spec.minutes}")
+        raise SpecError(f"{name('minutes')} must be a positive number, not {spec.minutes}")
     if spec.seed < 0:
-        raise SpecError(f"--seed must be non-negative, not {spec.seed}")
+        raise SpecError(f"{name('seed')} must be non-negative, not {spec.seed}")
+
+
+def _check_spec(spec: RunSpec, tensorboard: bool) -> None:
+    check_spec(spec)
     if tensorboard and (problem := tensorboard_missing()) is not None:
         raise SpecError(problem)
 
@@ -253,31 +265,23 @@ def _train_config(spec: RunSpec, resume: bool, cell_config: CellConfig) -> DQNCo
 
 def _resumed(
     spec: RunSpec, out: Path, config: DQNConfig
-) -> tuple[dict[str, Any], DQNConfig, bool, bool, CellConfig]:
-    """The settings and config a resumed run continues with, whether it starts again
-    (no checkpoint yet), whether its settings.json is rewritten (a new budget), and its
+) -> tuple[RunSettings, bool, bool, CellConfig]:
+    """The settings a resumed run continues with, whether it starts again (no
+    checkpoint yet), whether its settings.json is rewritten (a new budget), and its
     cell."""
     if not (out / "settings.json").exists():
         raise SpecError(f"--resume: {out} holds no run (no settings.json)")
     # Stopped before its first checkpoint: nothing was kept, so the run starts again.
     restart = not (out / "checkpoint.pt").exists()
-    rewrite = False
     try:
-        saved = json.loads((out / "settings.json").read_text())
-        cell = run_cell(saved, str(out / "settings.json"))
-        settings = saved
-        extended = [b for b in BUDGETS if getattr(spec, b) is not None]
-        dqn = dict(saved["dqn"])
-        if extended:  # a new budget replaces the saved one
-            dqn.update(episodes=config.episodes, actions=config.actions)
-            settings = {**saved, "minutes": spec.minutes, "dqn": dqn}
-            rewrite = True
-        config = DQNConfig(**dqn)
-    except ConfigError as error:
+        settings = RunSettings.read(out)
+        cell = settings.cell_config(str(out / "settings.json"))
+    except (SpecError, ConfigError) as error:
         raise SpecError(f"--resume: {error}") from None
-    except (OSError, ValueError, KeyError, TypeError) as error:
-        raise SpecError(f"--resume: {out / 'settings.json'} cannot be read: {error}") from None
-    return settings, config, restart, rewrite, cell
+    rewrite = any(getattr(spec, b) is not None for b in BUDGETS)
+    if rewrite:  # a new budget replaces the saved one
+        settings = settings.with_budget(config.episodes, config.actions, spec.minutes)
+    return settings, restart, rewrite, cell
 
 
 def _new_run_folder(out: Path) -> None:
@@ -319,20 +323,19 @@ def dqn_overrides(items: Sequence[str]) -> dict[str, Any]:
 
 def run_training(
     out: Path,
-    settings: dict[str, Any],
-    config: DQNConfig,
-    minutes: float | None = None,
+    settings: RunSettings,
     resume: bool = False,
     every: int = 10,
     tensorboard: bool = False,
     cell: CellConfig | None = None,
 ) -> int:
-    """Train the run that ``settings`` (as in settings.json) and ``config`` describe in
-    ``out``, for ``config.episodes`` or ``minutes``: a progress bar on a terminal, else
-    a line every ``every`` episodes (0: neither); with ``tensorboard``, the episodes'
-    figures also go to ``out/tensorboard``. ``cell``: the run's cell where the caller
-    has read it already (else it is read from ``settings``). Returns the exit code."""
-    trainer = _trainer(out, settings, config, cell)
+    """Train the run that ``settings`` (as settings.json holds it) describe in ``out``,
+    for its episodes, actions or minutes: a progress bar on a terminal, else a line
+    every ``every`` episodes (0: neither); with ``tensorboard``, the episodes' figures
+    also go to ``out/tensorboard``. ``cell``: the run's cell where the caller has read
+    it already (else it is read from ``settings``). Returns the exit code."""
+    config, minutes = settings.dqn, settings.minutes
+    trainer = _trainer(out, settings, cell)
     if resume:
         try:
             trainer.resume()
@@ -424,35 +427,36 @@ class _EpisodeReport:
         self.last_tick = now
 
 
-def _trainer(
-    out: Path, settings: dict[str, Any], config: DQNConfig, cell: CellConfig | None
-) -> Trainer:
-    """The learner of the run: its environments, probes, review and guide."""
+def _trainer(out: Path, settings: RunSettings, cell: CellConfig | None) -> Trainer:
+    """The trainer of the run: its learner, environments, probes, review and guide."""
+    config = settings.dqn
     if cell is None:
-        cell = run_cell(settings, str(out / "settings.json"))
-    guard = bool(settings.get("deadlock_guard", False))
-    env = make_env(settings["approach"], settings["crm"], cell, config.machine_input, guard)
+        cell = settings.cell_config(str(out / "settings.json"))
+    guard = settings.deadlock_guard
+    env = make_env(settings.approach, settings.crm, cell, config.machine_input, guard)
     # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval
     # does, but without its livelock guard: the kept model must be good on its own.
     review_env = make_env(
-        "basic" if settings["approach"] == "basic" else "adjusted",
+        "basic" if settings.approach == "basic" else "adjusted",
         None,
         cell,
         config.machine_input,
         guard,
     )
-    kind = trainer_class(settings.get("learner", "dqn"))
+    learner = learner_class(settings.learner)
     reference = (
         greedy_reference(cell, config.review_episodes) if config.select == "evaluate" else None
     )
-    trainer = kind(
+    trainer = Trainer(
         env,
         config,
         out,
+        score=THROUGHPUT,
         probes=probe_inputs(env),
         review_env=review_env,
         guide=greedy_guide if config.guide_probability or config.demonstration_weight else None,
         reference=reference,
+        learner=learner,
     )
     return trainer
 
@@ -536,14 +540,14 @@ class LearnedPolicy:
     name = "agent"
 
     def __init__(self, out: Path, guard: bool = True) -> None:
-        settings = json.loads((out / "settings.json").read_text())
-        self.approach = settings["approach"]
-        self.learner = settings.get("learner", "dqn")
-        self.cell = run_cell(settings, str(out / "settings.json"))
+        settings = RunSettings.read(out)
+        self.approach = settings.approach
+        self.learner = settings.learner
+        self.cell = settings.cell_config(str(out / "settings.json"))
         self.eval_approach = "basic" if self.approach == "basic" else "adjusted"
-        self.machine_input = settings.get("dqn", {}).get("machine_input", "one-hot")
-        self.deadlock_guard = bool(settings.get("deadlock_guard", False))
-        self.guard_after = int(settings.get("dqn", {}).get("livelock_actions", 0)) if guard else 0
+        self.machine_input = settings.dqn.machine_input
+        self.deadlock_guard = settings.deadlock_guard
+        self.guard_after = settings.dqn.livelock_actions if guard else 0
         self.guarded = self.acted = 0
         self._progress: tuple[int, tuple[int, ...]] | None = None
         self._still = 0
@@ -873,8 +877,8 @@ def _share(part: int, whole: int) -> str:
 
 def _learner(out: Path) -> str:
     try:
-        return str(json.loads((out / "settings.json").read_text()).get("learner", "dqn"))
-    except (OSError, ValueError):
+        return RunSettings.read(out).learner
+    except SpecError:
         return "dqn"
 
 

@@ -1,0 +1,162 @@
+"""The training loop over the learner interface: any learner, any environment, its score."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from rl.dqn import DQNConfig, DQNLearner
+from rl.learner import Learner, Rows
+from rl.qlearning import TabularLearner
+from rl.trainer import Rate, Trainer
+
+
+class Steps(gym.Env[NDArray[np.float32], int]):
+    """Five steps of two time units each; action 1 earns 1, action 0 nothing."""
+
+    observation_space = gym.spaces.Box(0.0, 5.0, (1,), np.float32)
+    action_space = gym.spaces.Discrete(2)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(1, np.float32), {}
+
+    def step(self, action: int) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        self.t += 1
+        obs = np.array([self.t], np.float32)
+        return obs, float(action), False, self.t == 5, {"duration": 2.0, "good": action == 1}
+
+
+class Counting(Learner):
+    """A learner that learns nothing: Q-values favour action 1; it counts what it gets."""
+
+    model_file: ClassVar[str] = "counts.json"
+
+    def __init__(self, *args: Any) -> None:
+        super().__init__(*args)
+        self.added = 0
+        self.kept = -1
+
+    def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:
+        return np.tile(np.array([0.0, 1.0], np.float32), (len(inputs), 1))
+
+    def add(
+        self, rows: Rows, experts: NDArray[np.int64] | None, masks: NDArray[np.bool_] | None
+    ) -> None:
+        assert len(rows[0]) == 1 and rows[0].shape[1] == self.input_size
+        self.added += 1
+
+    def keep(self) -> None:
+        self.kept = self.added
+
+    def save(self, folder: Path) -> None:
+        (folder / self.model_file).write_text(json.dumps(self.kept))
+
+    @property
+    def experiences(self) -> int:
+        return self.added
+
+    def state(self) -> dict[str, Any]:
+        return {"added": self.added, "kept": self.kept}
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        self.added, self.kept = state["added"], state["kept"]
+
+
+def config(**changes: Any) -> DQNConfig:
+    base: dict[str, Any] = dict(
+        approach="basic",
+        mask="none",
+        episodes=4,
+        epsilon_start=0.0,
+        min_epsilon=0.0,
+        epsilon_decay_actions=10,
+        target_update_episodes=1,
+        checkpoint_every=1,
+        checkpoint_min_seconds=0.0,
+    )
+    return DQNConfig(**{**base, **changes})
+
+
+def records(out: Path) -> list[dict[str, Any]]:
+    lines = (out / "metrics.jsonl").read_text().splitlines()
+    return [json.loads(line) for line in lines]
+
+
+def test_the_loop_trains_a_new_learner_on_any_env(tmp_path: Path) -> None:
+    trainer = Trainer(Steps(), config(), tmp_path, learner=Counting)
+    trainer.train()
+    rows = records(tmp_path)
+    assert [r["experiences_total"] for r in rows] == [5, 10, 15, 20]
+    assert all(r["gradient_steps"] == 0 and r["memory_fills"] == 0 for r in rows)
+    # greedy by its Q-values: action 1 every step, reward 1 per 2 time units
+    assert [r["return"] for r in rows] == [5.0] * 4
+    assert [r["throughput"] for r in rows] == [0.5] * 4  # the default score: reward rate
+    assert json.loads((tmp_path / "counts.json").read_text()) == 5  # kept after episode 0
+    resumed = Trainer(Steps(), config(episodes=6), tmp_path, learner=Counting)
+    resumed.resume()
+    assert isinstance(resumed.learner, Counting) and resumed.learner.added == 20
+    resumed.train()
+    assert [r["experiences_total"] for r in records(tmp_path)][-1] == 30
+
+
+def test_a_rate_counts_what_it_is_told_per_its_unit(tmp_path: Path) -> None:
+    score = Rate(count=lambda reward, info: 2.0 if info["good"] else 0.0, per=60.0)
+    Trainer(Steps(), config(episodes=1), tmp_path, learner=Counting, score=score).train()
+    assert records(tmp_path)[0]["throughput"] == pytest.approx(10 * 60.0 / 10.0)
+    assert Rate()(3.0, 0.0) == 0.0  # an episode without time scores 0, not a division error
+
+
+def test_the_dqn_and_the_table_are_learners(tmp_path: Path) -> None:
+    assert issubclass(DQNLearner, Learner) and issubclass(TabularLearner, Learner)
+    for learner in (DQNLearner, TabularLearner):
+        out = tmp_path / learner.__name__
+        c = config(episodes=2, min_replay=3, batch_size=2, memory_size=100)
+        trainer = Trainer(Steps(), c, out, learner=learner)
+        trainer.train()
+        assert isinstance(trainer.learner, learner)
+        assert (out / learner.model_file).exists()
+        assert records(out)[-1]["experiences_total"] == 10
+    with pytest.raises(ValueError, match="epsilon_decay_actions > 0"):
+        Trainer(Steps(), config(epsilon_decay_actions=0), tmp_path / "t", learner=TabularLearner)
+
+
+def test_an_incomplete_learner_cannot_be_made() -> None:
+    class Half(Learner):
+        model_file = "half"
+
+        def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:
+            return inputs
+
+    with pytest.raises(TypeError, match="abstract"):
+        Half(config(), 1, 2, __import__("random").Random(0), np.random.default_rng(0))  # type: ignore[abstract]
+
+
+def test_a_model_file_that_is_not_one_is_named(tmp_path: Path) -> None:
+    from rl.dqn import layout, load_model, save_model
+    from rl.errors import RunDamaged
+    from rl.mlp import MLP
+    from rl.qlearning import load_table
+
+    bad = tmp_path / "application_model.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(RunDamaged, match=r"application_model\.npz is not a Q-table"):
+        load_table(bad)
+    np.savez(tmp_path / "other.npz", weights=np.zeros(3))
+    with pytest.raises(RunDamaged, match=r"other\.npz is not a Q-table"):
+        load_table(tmp_path / "other.npz")
+    c = config()
+    net = MLP(layout(4, 2, c))
+    save_model(net, tmp_path / "net.pt")
+    with pytest.raises(RunDamaged, match=r"net\.pt is not a model of this network"):
+        load_model(tmp_path / "net.pt", 5, 2, c)
+    assert np.array_equal(load_model(tmp_path / "net.pt", 4, 2, c).flat, net.flat)
