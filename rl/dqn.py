@@ -115,6 +115,11 @@ class DQNConfig:
     #: > 0: training ends with the episode in which the run's actions reach this (a
     #: budget that, unlike wall clock, gives the same model at any speed or load).
     actions: int = 0
+    #: > 0: where the action budget is spent but the kept model does not beat the
+    #: reference on its review episodes (``beats_reference``), training goes on for up
+    #: to this many more actions, ending with the first episode whose model does. A run
+    #: whose kept model beats the reference ends where it would without it.
+    extension_actions: int = 0
     #: The reward-machine approaches' machine-state input: "one-hot" (the thesis) or
     #: "features", the environment's own vector per state (RewardMachineEnv's
     #: ``state_features``), which the Trainer checks the env has.
@@ -210,7 +215,8 @@ def _check_schedule(c: DQNConfig) -> None:
     """The fields' ranges and choices (ValueError names the field)."""
     for name in CHOICES:
         _check_choice(name, getattr(c, name))
-    for name in ("crm_samples", "livelock_actions", "actions", "demonstration_decay_actions"):
+    names = ("crm_samples", "livelock_actions", "actions", "extension_actions")
+    for name in (*names, "demonstration_decay_actions"):
         value = getattr(c, name)
         if not isinstance(value, int) or isinstance(value, bool) or value < 0:
             raise ValueError(f"{name} must be a non-negative integer, not {value!r}")

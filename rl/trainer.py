@@ -23,6 +23,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from rl.checkpoint import load, save_atomic, write_text_atomic
 from rl.dqn import DQNConfig, DQNLearner, check_config
@@ -135,6 +136,8 @@ class Trainer:
         self.application_score = -float("inf")
         self.first_failure_episode: int | None = None
         self.first_fill_recorded = False
+        #: the episode count when the action budget was reached (None: not yet)
+        self.budget_episode: int | None = None
         self.stop_requested = False
         self.interrupted = False  # stopped by a signal, not by its budget
         self._review_seeds = review_seeds(config.review_episodes)
@@ -300,6 +303,8 @@ class Trainer:
             "review_episodes": len(self._review_seeds),
             "application_score": self.application_score,
             "reference": self.reference is not None,
+            "actions_total": self.actions_total,
+            "extended": self.extended,
         }
         if self.kept is not None:
             result.update(self.kept)
@@ -392,6 +397,8 @@ class Trainer:
             self.write_memory_statistics("first_fill")
             self.first_fill_recorded = True
         self.episode += 1
+        if self.budget_episode is None and 0 < c.actions <= self.actions_total:
+            self.budget_episode = self.episode
         return record
 
     def _review_and_select(self) -> tuple[bool, float | None, dict[str, Any] | None]:
@@ -439,7 +446,11 @@ class Trainer:
     ) -> None:
         """Train until ``episodes`` in all (default: the config's); Ctrl-C or SIGTERM
         stops after the current episode with a checkpoint (a second one aborts at once,
-        as KeyboardInterrupt; the last checkpoint stays whole)."""
+        as KeyboardInterrupt; the last checkpoint stays whole).
+
+        numpy's BLAS runs on one thread meanwhile: the order in which a threaded matrix
+        product sums depends on the thread count, so on larger networks a seed's model
+        would differ between machines with different numbers of cores."""
         goal = self.config.episodes if episodes is None else episodes
         previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
 
@@ -457,7 +468,11 @@ class Trainer:
             signal.signal(s, request_stop)
         try:
             last_save = time.monotonic()
-            with (self.out / "metrics.jsonl").open("a", encoding="utf-8") as log:
+            log_path = self.out / "metrics.jsonl"
+            with (
+                threadpool_limits(limits=1, user_api="blas"),
+                log_path.open("a", encoding="utf-8") as log,
+            ):
                 while self.episode < goal and not self.stop_requested and not self.spent():
                     record = self.run_episode()
                     log.write(json.dumps(record) + "\n")
@@ -487,8 +502,24 @@ class Trainer:
         return c.demonstration_weight + done * (c.demonstration_final - c.demonstration_weight)
 
     def spent(self) -> bool:
-        """The action budget (``config.actions``) is used up."""
-        return 0 < self.config.actions <= self.actions_total
+        """The action budget (``config.actions``) is used up, and with
+        ``extension_actions`` the kept model beats the reference or the extension is
+        used up too."""
+        c = self.config
+        if not 0 < c.actions <= self.actions_total:
+            return False
+        if c.extension_actions and self.reference is not None and not self.kept_beats():
+            return self.actions_total >= c.actions + c.extension_actions
+        return True
+
+    @property
+    def extended(self) -> bool:
+        """Training went on past the action budget (``extension_actions``)."""
+        return self.budget_episode is not None and self.episode > self.budget_episode
+
+    def kept_beats(self) -> bool:
+        """The kept model beats the reference on the review episodes."""
+        return self.kept is not None and bool(self.kept.get("beats_reference"))
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:
@@ -504,6 +535,7 @@ class Trainer:
             "kept": self.kept,
             "first_failure_episode": self.first_failure_episode,
             "first_fill_recorded": self.first_fill_recorded,
+            "budget_episode": self.budget_episode,
             "random": self.rng.getstate(),
             "numpy": self.np_rng.bit_generator.state,
         }
@@ -543,6 +575,7 @@ class Trainer:
         self.kept = state.get("kept")
         self.first_failure_episode = state["first_failure_episode"]
         self.first_fill_recorded = state["first_fill_recorded"]
+        self.budget_episode = state.get("budget_episode")
         self.rng.setstate(state["random"])
         self.np_rng.bit_generator.state = state["numpy"]
 

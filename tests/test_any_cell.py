@@ -264,7 +264,7 @@ def test_the_auto_preset_follows_the_rule() -> None:
     assert thesis.guide_probability == 0.5 and thesis.review_episodes == 20
     assert thesis.demonstration_weight == 1.0 and thesis.demonstration_decay_actions == 60_000
     assert thesis.livelock_actions == max(20, math.ceil(4 * actions_per_part(CellConfig())))
-    assert auto_budget(thesis) == 150_000
+    assert auto_budget(thesis) == 150_000 and thesis.extension_actions == 150_000
     large = load_cell("large")
     scaled = auto_config("adjusted", large)
     ratio = actions_per_part(large) / actions_per_part(CellConfig())
@@ -292,6 +292,7 @@ def test_an_auto_run_keeps_its_budget_across_a_resume(tmp_path: Path) -> None:
     assert settings["dqn"]["crm_samples"] == 1 and settings["minutes"] is None
     assert settings["dqn"]["machine_input"] == "features" and settings["dqn"]["act_mask"]
     assert settings["deadlock_guard"] is True
+    assert settings["dqn"]["extension_actions"] == 0  # a budget the user gives holds
     done = len(records(out))
     assert train_main(["--resume", "--out", str(out)]) == 0  # spent: nothing more
     assert len(records(out)) == done
@@ -613,3 +614,15 @@ def test_a_thesis_preset_run_has_neither_guard(tmp_path: Path) -> None:
     assert json.loads((out / "settings.json").read_text())["deadlock_guard"] is False
     policy = LearnedPolicy(out)
     assert policy.guard_after == 0 and not policy.deadlock_guard
+
+
+def test_the_auto_budget_comes_with_its_extension() -> None:
+    from gantry.experiments.spec import RunSpec
+    from gantry.experiments.training import _train_config
+
+    own = _train_config(RunSpec(preset="auto"), False, CellConfig())
+    assert own.actions == own.extension_actions == 150_000
+    given = _train_config(RunSpec(preset="auto", actions=1000), False, CellConfig())
+    assert given.actions == 1000 and given.extension_actions == 0
+    asked = RunSpec(preset="auto", actions=1000, dqn={"extension_actions": 500})
+    assert _train_config(asked, False, CellConfig()).extension_actions == 500

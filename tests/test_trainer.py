@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any, ClassVar
@@ -160,3 +161,59 @@ def test_a_model_file_that_is_not_one_is_named(tmp_path: Path) -> None:
     with pytest.raises(RunDamaged, match=r"net\.pt is not a model of this network"):
         load_model(tmp_path / "net.pt", 5, 2, c)
     assert np.array_equal(load_model(tmp_path / "net.pt", 4, 2, c).flat, net.flat)
+
+
+@pytest.mark.parametrize(("reference", "episodes"), [(0.5, 4), (0.0, 2)])
+def test_the_budget_extends_only_while_the_kept_model_does_not_beat_the_reference(
+    tmp_path: Path, reference: float, episodes: int
+) -> None:
+    """The greedy policy scores 0.5 on every review episode: against a reference of 0.5
+    it never beats it, so training takes its extension too; against 0 it beats it at
+    once and stops at its budget, as it would without an extension."""
+    extended = config(
+        episodes=100,
+        select="evaluate",
+        select_every=1,
+        review_episodes=2,
+        actions=10,
+        extension_actions=10,
+    )
+    runs = {}
+    for name, c in (
+        ("extended", extended),
+        ("plain", dataclasses.replace(extended, extension_actions=0)),
+    ):
+        out = tmp_path / name
+        trainer = Trainer(Steps(), c, out, learner=Counting, reference=[reference] * 2)
+        trainer.train()
+        runs[name] = (records(out), json.loads((out / "selection.json").read_text()))
+    rows, selection = runs["extended"]
+    assert len(rows) == episodes and selection["actions_total"] == 5 * episodes
+    assert selection["extended"] is (episodes == 4)
+    assert selection["beats_reference"] is (reference == 0.0)
+    plain_rows, plain = runs["plain"]
+    assert len(plain_rows) == 2 and not plain["extended"]
+    if reference == 0.0:  # the same run, with or without an extension
+        assert [r["experiences_total"] for r in rows] == [
+            r["experiences_total"] for r in plain_rows
+        ]
+
+
+def test_an_extended_run_resumes_into_its_extension(tmp_path: Path) -> None:
+    c = config(
+        episodes=100,
+        select="evaluate",
+        select_every=1,
+        review_episodes=2,
+        actions=10,
+        extension_actions=10,
+    )
+    whole = Trainer(Steps(), c, tmp_path / "whole", learner=Counting, reference=[0.5] * 2)
+    whole.train()
+    part = Trainer(Steps(), c, tmp_path / "part", learner=Counting, reference=[0.5] * 2)
+    part.train(episodes=3)
+    resumed = Trainer(Steps(), c, tmp_path / "part", learner=Counting, reference=[0.5] * 2)
+    resumed.resume()
+    assert resumed.budget_episode == 2 and resumed.extended
+    resumed.train()
+    assert resumed.episode == whole.episode == 4 and resumed.selection() == whole.selection()

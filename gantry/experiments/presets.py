@@ -30,7 +30,11 @@ the greedy dispatching rule on the first review episode:
 - Model selection plays 20 review episodes every 10 episodes, each paired against
   greedy on the same episodes.
 - Without ``--episodes``, ``--minutes`` or ``--actions``, the budget is five times
-  the exploration's length in actions.
+  the exploration's length in actions, and a run whose kept model does not beat greedy
+  on its review episodes when that budget is spent goes on for up to as many actions
+  again (``extension_actions``), ending with the first review whose kept model does:
+  a run that beats greedy in time ends where it would without it. A budget the user
+  gives holds as it is (unless ``--set extension_actions=N``).
 """
 
 from __future__ import annotations
@@ -142,6 +146,7 @@ def auto_config(approach: str, cell: CellConfig) -> DQNConfig:
         "demonstration_decay_actions": 2 * exploration,
         "livelock_actions": max(20, math.ceil(4 * a)),
         "review_episodes": REVIEW_EPISODES,
+        "extension_actions": 5 * exploration,
     }
     if approach == "basic":
         settings["mask"] = "neg-inf"

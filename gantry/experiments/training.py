@@ -258,6 +258,8 @@ def _train_config(spec: RunSpec, resume: bool, cell_config: CellConfig) -> DQNCo
     actions = spec.actions or 0
     if spec.preset == "auto" and not (spec.episodes or spec.minutes or spec.actions):
         actions = auto_budget(config)
+    elif spec.preset == "auto" and not resume and "extension_actions" not in spec.dqn:
+        config = dataclasses.replace(config, extension_actions=0)  # the user's budget holds
     open_ended = spec.minutes or actions
     episodes = spec.episodes if spec.episodes is not None else (10**9 if open_ended else 8700)
     return dataclasses.replace(config, episodes=episodes, actions=actions)
@@ -488,11 +490,15 @@ def selection_text(selection: dict[str, Any]) -> str | None:
         f"{selection['difference']:+.2f} parts/h (standard error "
         f"{selection['standard_error']:.2f}, {selection['wins']} wins of {n})"
     )
+    longer = ""
+    if selection.get("extended"):
+        longer = f" (training went on past its action budget, to {selection['actions_total']:,})"
     if selection["beats_reference"]:
-        return f"the kept model beats greedy on its {n} review episodes: {figures}"
+        return f"the kept model beats greedy on its {n} review episodes{longer}: {figures}"
     return (
-        f"WARNING: the kept model does NOT beat greedy on its {n} review episodes: "
-        f"{figures}; greedy is the better policy for this cell until a longer run does"
+        f"WARNING: the kept model does NOT beat greedy on its {n} review episodes"
+        f"{longer}: {figures}; greedy is the better policy for this cell until a longer "
+        "run does"
     )
 
 
