@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import random
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, Literal, get_args, get_origin, get_type_hints
@@ -234,16 +233,8 @@ class DQNLearner(Learner):
 
     model_file: ClassVar[str] = "application_model.pt"
 
-    def __init__(
-        self,
-        config: DQNConfig,
-        input_size: int,
-        n_actions: int,
-        rng: random.Random,
-        np_rng: np.random.Generator,
-    ) -> None:
-        super().__init__(config, input_size, n_actions, rng, np_rng)
-        c = config
+    def start(self) -> None:
+        c, input_size, n_actions = self.config, self.input_size, self.n_actions
         self.layout = layout(input_size, n_actions, c)
         self.q = init_like_torch(self.layout, c.seed)
         self.target = self.q.copy()

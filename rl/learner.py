@@ -49,6 +49,12 @@ class Learner(ABC):
     ) -> None:
         self.config, self.input_size, self.n_actions = config, input_size, n_actions
         self.rng, self.np_rng = rng, np_rng
+        self.start()
+
+    @abstractmethod
+    def start(self) -> None:
+        """Make the learner's initial values and state from ``self.config`` (ValueError
+        names a setting it cannot take)."""
 
     @abstractmethod
     def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:

@@ -21,7 +21,7 @@ from rl.tabular import q_step
 from rl.wrapper import Experience, RewardMachineEnv
 
 if TYPE_CHECKING:
-    from rl.dqn import DQNConfig
+    pass
 
 
 def _key(observation: NDArray[np.float32]) -> Hashable:
@@ -138,15 +138,8 @@ class TabularLearner(Learner):
 
     model_file: ClassVar[str] = "application_model.npz"
 
-    def __init__(
-        self,
-        config: DQNConfig,
-        input_size: int,
-        n_actions: int,
-        rng: random.Random,
-        np_rng: np.random.Generator,
-    ) -> None:
-        super().__init__(config, input_size, n_actions, rng, np_rng)
+    def start(self) -> None:
+        config = self.config
         if config.epsilon_decay_actions <= 0:
             raise ValueError("the tabular learner needs epsilon_decay_actions > 0")
         if not 0 < config.alpha <= 1:
@@ -154,7 +147,7 @@ class TabularLearner(Learner):
         self.table: dict[bytes, NDArray[np.float64]] = {}
         self.application_table: dict[bytes, NDArray[np.float64]] = {}
         self.updates = 0
-        self._zeros = np.zeros(n_actions)
+        self._zeros = np.zeros(self.n_actions)
 
     def _row(self, x: NDArray[np.float32]) -> NDArray[np.float64]:
         key = x.tobytes()

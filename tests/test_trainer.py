@@ -42,8 +42,7 @@ class Counting(Learner):
 
     model_file: ClassVar[str] = "counts.json"
 
-    def __init__(self, *args: Any) -> None:
-        super().__init__(*args)
+    def start(self) -> None:
         self.added = 0
         self.kept = -1
 
@@ -135,6 +134,9 @@ def test_an_incomplete_learner_cannot_be_made() -> None:
     class Half(Learner):
         model_file = "half"
 
+        def start(self) -> None:
+            pass
+
         def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:
             return inputs
 
@@ -163,6 +165,17 @@ def test_a_model_file_that_is_not_one_is_named(tmp_path: Path) -> None:
     assert np.array_equal(load_model(tmp_path / "net.pt", 4, 2, c).flat, net.flat)
 
 
+#: 10 actions (two episodes) and up to 10 more; a review of two episodes after each.
+EXTENDED = config(
+    episodes=100,
+    select="evaluate",
+    select_every=1,
+    review_episodes=2,
+    actions=10,
+    extension_actions=10,
+)
+
+
 @pytest.mark.parametrize(("reference", "episodes"), [(0.5, 4), (0.0, 2)])
 def test_the_budget_extends_only_while_the_kept_model_does_not_beat_the_reference(
     tmp_path: Path, reference: float, episodes: int
@@ -170,14 +183,7 @@ def test_the_budget_extends_only_while_the_kept_model_does_not_beat_the_referenc
     """The greedy policy scores 0.5 on every review episode: against a reference of 0.5
     it never beats it, so training takes its extension too; against 0 it beats it at
     once and stops at its budget, as it would without an extension."""
-    extended = config(
-        episodes=100,
-        select="evaluate",
-        select_every=1,
-        review_episodes=2,
-        actions=10,
-        extension_actions=10,
-    )
+    extended = EXTENDED
     runs = {}
     for name, c in (
         ("extended", extended),
@@ -200,14 +206,7 @@ def test_the_budget_extends_only_while_the_kept_model_does_not_beat_the_referenc
 
 
 def test_an_extended_run_resumes_into_its_extension(tmp_path: Path) -> None:
-    c = config(
-        episodes=100,
-        select="evaluate",
-        select_every=1,
-        review_episodes=2,
-        actions=10,
-        extension_actions=10,
-    )
+    c = EXTENDED
     whole = Trainer(Steps(), c, tmp_path / "whole", learner=Counting, reference=[0.5] * 2)
     whole.train()
     part = Trainer(Steps(), c, tmp_path / "part", learner=Counting, reference=[0.5] * 2)
