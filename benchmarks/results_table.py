@@ -14,9 +14,11 @@ import statistics
 import sys
 from pathlib import Path
 
+from gantry.experiments.settings import RunSettings
+
 
 def summary(run: Path) -> dict[str, object]:
-    settings = json.loads((run / "settings.json").read_text())
+    settings = RunSettings.read(run)
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines() if line]
     evaluation = json.loads((run / "evaluation.json").read_text())
     app = [r for r in rows if r["application_updated"]]
@@ -38,12 +40,12 @@ def summary(run: Path) -> dict[str, object]:
     if all(timed):
         wall_minutes = sum(float(lines[-1]) for lines in timed) / 60
     return {
-        "run": run.name + (f" ({settings['cell']['source']})" if "cell" in settings else ""),
-        "approach": settings["approach"]
-        + (f" ({settings['preset']})" if settings.get("preset", "thesis") != "thesis" else "")
-        + (", tabular" if settings.get("learner") == "tabular" else "")
-        + (", exact CRM" if settings.get("crm") == "exact" else "")
-        + (", Double DQN" if settings["dqn"].get("double_dqn") else ""),
+        "run": run.name + (f" ({settings.cell['source']})" if settings.cell else ""),
+        "approach": settings.approach
+        + (f" ({settings.preset})" if settings.preset != "thesis" else "")
+        + (", tabular" if settings.learner == "tabular" else "")
+        + (", exact CRM" if settings.crm == "exact" else "")
+        + (", Double DQN" if settings.dqn.double_dqn else ""),
         "episodes": len(rows),
         "wall_minutes": wall_minutes,
         "app_episode": last_app["episode"] if last_app else None,
