@@ -119,6 +119,10 @@ class DQNConfig:
     #: to this many more actions, ending with the first episode whose model does. A run
     #: whose kept model beats the reference ends where it would without it.
     extension_actions: int = 0
+    #: The extension learns again from scratch (new initial values, from a seed of its
+    #: own, an empty memory, exploration and demonstrations from their start), keeping
+    #: the kept model until a new one beats it; else it goes on learning as it was.
+    extension_restart: bool = False
     #: The reward-machine approaches' machine-state input: "one-hot" (the thesis) or
     #: "features", the environment's own vector per state (RewardMachineEnv's
     #: ``state_features``), which the Trainer checks the env has.
@@ -234,16 +238,23 @@ class DQNLearner(Learner):
     model_file: ClassVar[str] = "application_model.pt"
 
     def start(self) -> None:
-        c, input_size, n_actions = self.config, self.input_size, self.n_actions
-        self.layout = layout(input_size, n_actions, c)
-        self.q = init_like_torch(self.layout, c.seed)
-        self.target = self.q.copy()
-        self.application = self.q.copy()
+        c = self.config
+        self.layout = layout(self.input_size, self.n_actions, c)
         self.gradients = Gradients(self.layout)
+        self._initial(c.seed)
+        self.application = self.q.copy()
+
+    def _initial(self, seed: int) -> None:
+        c = self.config
+        self.q = init_like_torch(self.layout, seed)
+        self.target = self.q.copy()
         self.optimizer = Adam(self.q.flat, lr=c.learning_rate)
-        self.memory = ReplayMemory(c.memory_size, input_size, n_actions)
+        self.memory = ReplayMemory(c.memory_size, self.input_size, self.n_actions)
         self._gradient_steps = 0
         self.demonstration = c.demonstration_weight
+
+    def restart(self, seed: int) -> None:
+        self._initial(seed)
 
     def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:
         return self.q.forward(inputs)

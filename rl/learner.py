@@ -78,6 +78,11 @@ class Learner(ABC):
         return None
 
     @abstractmethod
+    def restart(self, seed: int) -> None:
+        """Learn again from the initial values of ``seed`` (an empty memory, no steps
+        taken), keeping the application model."""
+
+    @abstractmethod
     def keep(self) -> None:
         """Keep the online values as the application model."""
 

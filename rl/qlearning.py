@@ -171,6 +171,9 @@ class TabularLearner(Learner):
             q_step(self._row(x), int(a), float(r), future, discount, c.alpha)
         self.updates += len(rows[1])
 
+    def restart(self, seed: int) -> None:
+        self.table = {}  # a table starts at zeros whatever the seed
+
     def keep(self) -> None:
         self.application_table = {k: v.copy() for k, v in self.table.items()}
 

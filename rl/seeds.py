@@ -51,3 +51,11 @@ def review_seeds(n: int) -> list[int]:
     """The seeds of the ``n`` review episodes model selection plays (a stream of
     their own, disjoint from training, validation and long runs)."""
     return episode_seeds("review", n)
+
+
+def attempt_seed(run_seed: int, attempt: int) -> int:
+    """The seed of a learner's initial values on a run's ``attempt`` (0: the run seed
+    itself; later ones, a restart's, a 32-bit seed of their own)."""
+    if attempt == 0:
+        return run_seed
+    return int(np.random.SeedSequence([0, run_seed, attempt]).generate_state(1, np.uint32)[0])

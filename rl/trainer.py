@@ -29,7 +29,7 @@ from rl.checkpoint import load, save_atomic, write_text_atomic
 from rl.dqn import DQNConfig, DQNLearner, check_config
 from rl.errors import RunDamaged
 from rl.learner import Learner, Rows
-from rl.seeds import episode_seed, review_seeds
+from rl.seeds import attempt_seed, episode_seed, review_seeds
 from rl.shaping import potentials
 from rl.wrapper import RewardMachineEnv
 
@@ -138,6 +138,8 @@ class Trainer:
         self.first_fill_recorded = False
         #: the episode count when the action budget was reached (None: not yet)
         self.budget_episode: int | None = None
+        #: the actions before the current attempt (an extension's restart) began
+        self.attempt_start = 0
         self.stop_requested = False
         self.interrupted = False  # stopped by a signal, not by its budget
         self._review_seeds = review_seeds(config.review_episodes)
@@ -305,6 +307,7 @@ class Trainer:
             "reference": self.reference is not None,
             "actions_total": self.actions_total,
             "extended": self.extended,
+            "restarted": self.attempt_start > 0,
         }
         if self.kept is not None:
             result.update(self.kept)
@@ -353,7 +356,7 @@ class Trainer:
             if info.get("failures") and self.first_failure_episode is None:
                 self.first_failure_episode = self.episode
             if c.epsilon_decay_actions > 0:
-                done_share = min(1.0, (self.actions_total + steps + 1) / c.epsilon_decay_actions)
+                done_share = min(1.0, (self.learnt + steps + 1) / c.epsilon_decay_actions)
                 self.epsilon = c.epsilon_start + done_share * (c.min_epsilon - c.epsilon_start)
             total += reward
             duration += float(info.get("duration", 1.0))
@@ -399,7 +402,23 @@ class Trainer:
         self.episode += 1
         if self.budget_episode is None and 0 < c.actions <= self.actions_total:
             self.budget_episode = self.episode
+            if c.extension_restart and not self.spent():
+                self._restart()
         return record
+
+    @property
+    def learnt(self) -> int:
+        """The actions of the current attempt, which exploration and demonstrations
+        follow."""
+        return self.actions_total - self.attempt_start
+
+    def _restart(self) -> None:
+        """The extension's fresh start: the learner from a seed of its own, exploration
+        and demonstrations from their beginning; the kept model stays."""
+        self.attempt_start = self.actions_total
+        self.learner.restart(attempt_seed(self.config.seed, 1))
+        self.epsilon = self.config.epsilon_start
+        self.review = []
 
     def _review_and_select(self) -> tuple[bool, float | None, dict[str, Any] | None]:
         """At the episode's end: the target update and the thesis's review, or the review
@@ -498,7 +517,7 @@ class Trainer:
         c = self.config
         if not c.demonstration_decay_actions:
             return c.demonstration_weight
-        done = min(1.0, self.actions_total / c.demonstration_decay_actions)
+        done = min(1.0, self.learnt / c.demonstration_decay_actions)
         return c.demonstration_weight + done * (c.demonstration_final - c.demonstration_weight)
 
     def spent(self) -> bool:
@@ -536,6 +555,7 @@ class Trainer:
             "first_failure_episode": self.first_failure_episode,
             "first_fill_recorded": self.first_fill_recorded,
             "budget_episode": self.budget_episode,
+            "attempt_start": self.attempt_start,
             "random": self.rng.getstate(),
             "numpy": self.np_rng.bit_generator.state,
         }
@@ -576,6 +596,7 @@ class Trainer:
         self.first_failure_episode = state["first_failure_episode"]
         self.first_fill_recorded = state["first_fill_recorded"]
         self.budget_episode = state.get("budget_episode")
+        self.attempt_start = state.get("attempt_start", 0)
         self.rng.setstate(state["random"])
         self.np_rng.bit_generator.state = state["numpy"]
 

@@ -45,6 +45,10 @@ class Counting(Learner):
     def start(self) -> None:
         self.added = 0
         self.kept = -1
+        self.restarts: list[int] = []
+
+    def restart(self, seed: int) -> None:
+        self.restarts.append(seed)
 
     def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:
         return np.tile(np.array([0.0, 1.0], np.float32), (len(inputs), 1))
@@ -216,3 +220,43 @@ def test_an_extended_run_resumes_into_its_extension(tmp_path: Path) -> None:
     assert resumed.budget_episode == 2 and resumed.extended
     resumed.train()
     assert resumed.episode == whole.episode == 4 and resumed.selection() == whole.selection()
+
+
+def test_an_extension_may_learn_again_from_scratch(tmp_path: Path) -> None:
+    from rl.seeds import attempt_seed
+
+    c = dataclasses.replace(EXTENDED, epsilon_start=1.0, extension_restart=True)
+    trainer = Trainer(Steps(), c, tmp_path, learner=Counting, reference=[0.5] * 2)
+    trainer.train()
+    assert isinstance(trainer.learner, Counting)
+    assert trainer.learner.restarts == [attempt_seed(0, 1)] and attempt_seed(0, 1) != 0
+    # exploration starts again with the restart, after the budget's two episodes
+    assert [r["epsilon"] for r in records(tmp_path)] == [0.5, 0.0, 0.5, 0.0]
+    assert json.loads((tmp_path / "selection.json").read_text())["restarted"]
+    beaten = Trainer(Steps(), c, tmp_path / "b", learner=Counting, reference=[0.0] * 2)
+    beaten.train()  # the kept model beats the reference in time: no restart
+    assert isinstance(beaten.learner, Counting) and beaten.learner.restarts == []
+
+
+def test_a_restarted_dqn_keeps_its_application_model() -> None:
+    import random
+
+    learner = DQNLearner(config(), 3, 2, random.Random(0), np.random.default_rng(0))
+    before = learner.q.flat.copy()
+    learner.application.flat[:] = 7.0
+    learner.add(
+        (
+            np.zeros((1, 3), np.float32),
+            np.zeros(1, np.int64),
+            np.ones(1, np.float32),
+            np.zeros((1, 3), np.float32),
+            np.ones(1, np.bool_),
+            np.ones(1, np.float32),
+        ),
+        None,
+        None,
+    )
+    learner.restart(12345)
+    assert learner.memory.size == 0 and learner.gradient_steps == 0
+    assert not np.array_equal(learner.q.flat, before)
+    assert np.all(learner.application.flat == 7.0)

@@ -31,9 +31,11 @@ the greedy dispatching rule on the first review episode:
   greedy on the same episodes.
 - Without ``--episodes``, ``--minutes`` or ``--actions``, the budget is five times
   the exploration's length in actions, and a run whose kept model does not beat greedy
-  on its review episodes when that budget is spent goes on for up to as many actions
-  again (``extension_actions``), ending with the first review whose kept model does:
-  a run that beats greedy in time ends where it would without it. A budget the user
+  on its review episodes when that budget is spent learns again from scratch for up to
+  as many actions (``extension_actions``, ``extension_restart``: new initial values,
+  an empty memory, exploration and demonstrations from their start), keeping its kept
+  model until a new one beats it, and ends with the first review whose kept model
+  beats greedy: a run that beats greedy in time ends where it would without it. A budget the user
   gives holds as it is (unless ``--set extension_actions=N``).
 """
 
@@ -147,6 +149,7 @@ def auto_config(approach: str, cell: CellConfig) -> DQNConfig:
         "livelock_actions": max(20, math.ceil(4 * a)),
         "review_episodes": REVIEW_EPISODES,
         "extension_actions": 5 * exploration,
+        "extension_restart": True,
     }
     if approach == "basic":
         settings["mask"] = "neg-inf"
