@@ -148,3 +148,19 @@ def test_each_package_has_one_exception_root(package: str, root: str) -> None:
             own = own and not name.startswith("_")
             if own and issubclass(value, Exception):
                 assert issubclass(value, base), f"{package}.{path.stem}.{name} is no {root}"
+
+
+#: The longest a function of the packages may be (docs/architecture.md).
+MAX_FUNCTION_LINES = 80
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_no_function_is_longer_than_a_screen(package: str) -> None:
+    long = []
+    for path in sorted((ROOT / package).rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text("utf-8"))):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                length = (node.end_lineno or node.lineno) - node.lineno + 1
+                if length > MAX_FUNCTION_LINES:
+                    long.append(f"{gantry_module(path)}.{node.name}: {length} lines")
+    assert not long, long
