@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable, Mapping
+from collections.abc import Hashable, Iterable, Iterator, Mapping
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, TypeGuard
 
@@ -11,6 +11,7 @@ import networkx as nx
 if TYPE_CHECKING:
     import graphviz
 
+from automata._order import sort_key, text
 from automata.errors import (
     AutomatonError,
     InvalidArgumentError,
@@ -60,6 +61,7 @@ class Model(Frozen):
 
     states: frozenset[State]
     transitions: Mapping[State, Mapping[Symbol, Any]]
+    initial: Any
 
     def _identity(self) -> tuple[Any, ...]:
         raise NotImplementedError
@@ -100,14 +102,41 @@ class Model(Frozen):
 
     def to_graphviz(self) -> graphviz.Digraph:
         """The diagram as a :class:`graphviz.Digraph` (see :mod:`automata.render`)."""
-        from automata.render import to_graphviz
+        from automata.render import to_graphviz  # graphviz loads on first use
 
-        return to_graphviz(self)  # type: ignore[arg-type]
+        return to_graphviz(self)
 
     def _repr_svg_(self) -> str | None:
         from automata.render import svg_or_none
 
-        return svg_or_none(self)  # type: ignore[arg-type]
+        return svg_or_none(self)
+
+    # What automata.render draws; a model overrides what it has more of.
+    def _drawn_label(self, state: State) -> str:
+        return text(state)
+
+    def _drawn_accepting(self) -> frozenset[State]:
+        return frozenset()
+
+    def _drawn_initial(self) -> list[State]:
+        return [self.initial]
+
+    def _drawn_edges(self) -> Iterator[tuple[State, State, str]]:
+        """(source, target, the symbol's text), a state's in the symbols' order."""
+        for q in sorted(self.states, key=sort_key):
+            row = self.transitions.get(q, {})
+            for a in sorted(row, key=sort_key):
+                for target in self._targets(row[a]):
+                    yield q, target, self._edge_text(a, row[a])
+
+    def _targets(self, value: Any) -> list[State]:
+        return [value]
+
+    def _edge_text(self, symbol: Symbol, value: Any) -> str:
+        return text(symbol)
+
+    def _drawn_legend(self) -> list[str]:
+        return []
 
 
 def _read_only(table: Mapping[Any, Mapping[Any, Any]]) -> Mapping[Any, Mapping[Any, Any]]:
@@ -198,12 +227,3 @@ def fresh_state(states: Iterable[State], base: str = "sink") -> str:
         i += 1
         name = f"{base}{i}"
     return name
-
-
-def sort_key(item: object) -> tuple[str, object]:
-    """A total order on mixed hashables that does not depend on hash seeds."""
-    if isinstance(item, frozenset | set):
-        return ("frozenset", tuple(sorted(sort_key(x) for x in item)))
-    if isinstance(item, tuple):
-        return ("tuple", tuple(sort_key(x) for x in item))
-    return (type(item).__name__, repr(item))

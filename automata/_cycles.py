@@ -26,7 +26,7 @@ import numpy.typing as npt
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-from automata._base import sort_key
+from automata._order import sort_key
 from automata.acceptance import (
     And,
     Buchi,

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from automata._base import collection, is_collection
+from automata._order import set_text, sort_key
 from automata.errors import InvalidConditionError
 
 State = Hashable
@@ -576,3 +577,22 @@ def _stable(states: Iterable[State]) -> list[State]:
 
 def _stable_sets(sets: Iterable[StateSet]) -> list[StateSet]:
     return sorted(sets, key=lambda s: (len(s), sorted(map(repr, s))))
+
+
+def legend_lines(condition: Condition) -> list[str]:
+    """How a diagram's legend spells ``condition`` out, line by line."""
+    if isinstance(condition, Buchi):
+        return ["Büchi: a double circle infinitely often"]
+    if isinstance(condition, CoBuchi):
+        return [f"co-Büchi: {set_text(condition.rejecting)} finitely often"]
+    if isinstance(condition, Parity):
+        return [f"parity {condition.order} {condition.kind}: state : priority"]
+    if isinstance(condition, Muller):
+        table = sorted(condition.table, key=lambda s: sorted(map(sort_key, s)))
+        return ["Muller: the inf-set is one of"] + [f"  {set_text(s)}" for s in table]
+    if isinstance(condition, Rabin | Streett):
+        kind = type(condition).__name__
+        shape = "(finitely often, infinitely often)" if kind == "Rabin" else "(if inf, then inf)"
+        pairs = [f"  {set_text(e)}, {set_text(f)}" for e, f in condition.pairs]
+        return [f"{kind} pairs {shape}", *pairs]
+    return [f"acceptance: {condition.formula()!r}"]

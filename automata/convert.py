@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Hashable
+from typing import TYPE_CHECKING
 
+from automata._order import sort_key
 from automata.acceptance import (
     Buchi,
     CoBuchi,
@@ -24,7 +26,9 @@ from automata.acceptance import (
     Streett,
 )
 from automata.errors import ConversionError
-from automata.omega import DeterministicOmegaAutomaton
+
+if TYPE_CHECKING:  # the automata come in; results are made as the same class
+    from automata.omega import DeterministicOmegaAutomaton
 
 State = Hashable
 Symbol = Hashable
@@ -185,8 +189,6 @@ def _lar(
     max_states: int = MAX_RECORD_STATES,
 ) -> DeterministicOmegaAutomaton:
     # The record holds only the reachable states, in a fixed order to begin with.
-    from automata._base import sort_key
-
     reachable = sorted(automaton.reachable_states(), key=sort_key)
     reachable.remove(automaton.initial)
     start = ((automaton.initial, *reachable), 0)
@@ -214,7 +216,7 @@ def _lar(
                 states.add(succ)
                 stack.append(succ)
         transitions[node] = row
-    return DeterministicOmegaAutomaton(
+    return type(automaton)(
         states=states,
         alphabet=automaton.alphabet,
         transitions=transitions,

@@ -23,13 +23,16 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import networkx as nx
 
-from automata._base import sort_key
-from automata.acceptance import And, Buchi, EmersonLei, Inf, Parity
+from automata._order import sort_key
+from automata.acceptance import And, Buchi, EmersonLei, Inf
 from automata.errors import ConversionError
-from automata.omega import DeterministicOmegaAutomaton, NondeterministicOmegaAutomaton
+
+if TYPE_CHECKING:  # the automata come in; results are made by their classes
+    from automata.omega import DeterministicOmegaAutomaton, NondeterministicOmegaAutomaton
 
 State = Hashable
 Symbol = Hashable
@@ -239,7 +242,7 @@ def degeneralise(automaton: NondeterministicOmegaAutomaton) -> NondeterministicO
             for target in pairs - states.keys():
                 states[target] = None
                 todo.append(target)
-    return NondeterministicOmegaAutomaton(
+    return type(automaton)(
         states=states,
         alphabet=automaton.alphabet,
         transitions=transitions,
@@ -261,24 +264,12 @@ def _generalised_sets(condition: object) -> list[frozenset[State]] | None:
 def determinise(automaton: NondeterministicOmegaAutomaton) -> DeterministicOmegaAutomaton:
     """An equivalent deterministic parity automaton (min even) of a (generalised) Büchi
     automaton. Its states are pairs ``(tree, priority)``: a :class:`SafraNode` tree
-    (``None``: no run is left) and the priority of the step that entered it."""
-    return table_automaton(safra_table(automaton))
+    (``None``: no run is left) and the priority of the step that entered it (the
+    automaton's :meth:`~automata.omega.NondeterministicOmegaAutomaton.determinised`)."""
+    return automaton.determinised()
 
 
 Table = tuple[list[State], frozenset[Symbol], dict[State, dict[Symbol, State]], dict[State, int]]
-
-
-def table_automaton(table: Table) -> DeterministicOmegaAutomaton:
-    """The min-even parity automaton of a :func:`safra_table` or :func:`weak_table`
-    result (its first state initial)."""
-    states, alphabet, transitions, priority = table
-    return DeterministicOmegaAutomaton(
-        states=states,
-        alphabet=alphabet,
-        transitions=transitions,
-        initial=states[0],
-        condition=Parity(priority, order="min", kind="even"),
-    )
 
 
 def safra_table(automaton: NondeterministicOmegaAutomaton) -> Table:
@@ -396,6 +387,5 @@ __all__ = [
     "degeneralise",
     "determinise",
     "safra_table",
-    "table_automaton",
     "weak_table",
 ]

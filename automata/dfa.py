@@ -14,9 +14,9 @@ from automata._base import (
     require_state,
     require_symbol,
     require_word,
-    sort_key,
     state_collection,
 )
+from automata._order import sort_key
 from automata.errors import InvalidStateError, InvalidSymbolError
 
 if TYPE_CHECKING:
@@ -68,6 +68,9 @@ class DFA(Model):
 
     def _inputs(self) -> frozenset[Symbol]:
         return self.alphabet
+
+    def _drawn_accepting(self) -> frozenset[State]:
+        return self.final
 
     # ------------------------------------------------------------------ running
     def step(self, state: State, symbol: Symbol) -> State | None:

@@ -23,7 +23,7 @@ import re
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
 
-from automata._base import sort_key
+from automata._order import sort_key
 from automata.acceptance import (
     FALSE,
     TRUE,

@@ -27,7 +27,8 @@ import networkx as nx
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from automata._base import reaching, sort_key
+from automata._base import reaching
+from automata._order import sort_key
 from automata.acceptance import And as AndF
 from automata.acceptance import Buchi, Condition, EmersonLei, Inf, Parity
 from automata.determinise import safra_table, weak_table

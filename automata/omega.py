@@ -5,11 +5,12 @@ from __future__ import annotations
 import itertools
 from collections.abc import Hashable, Iterable, Iterator, Mapping
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import networkx as nx
 import numpy as np
 
+from automata import convert
 from automata._base import (
     Model,
     collection,
@@ -18,11 +19,12 @@ from automata._base import (
     require_lasso,
     require_state,
     require_symbol,
-    sort_key,
     state_collection,
 )
 from automata._cycles import IntGraph, accepting_cycle, find_accepting_cycle
-from automata.acceptance import Condition, Muller, Parity
+from automata._order import sort_key, text
+from automata.acceptance import Buchi, Condition, Muller, Parity, legend_lines
+from automata.determinise import Table, safra_table
 from automata.errors import (
     ConversionError,
     InvalidArgumentError,
@@ -59,6 +61,18 @@ class _OmegaAutomaton(Model):
 
     def _inputs(self) -> frozenset[Symbol]:
         return self.alphabet
+
+    def _drawn_label(self, state: State) -> str:
+        condition = self.condition
+        if isinstance(condition, Parity) and state in condition.priority_map():
+            return f"{text(state)} : {condition.priority_map()[state]}"
+        return text(state)
+
+    def _drawn_accepting(self) -> frozenset[State]:
+        return self.condition.accepting if isinstance(self.condition, Buchi) else frozenset()
+
+    def _drawn_legend(self) -> list[str]:
+        return [] if isinstance(self.condition, Buchi) else legend_lines(self.condition)
 
     def _validate_condition(self) -> None:
         if not isinstance(self.condition, Condition):
@@ -282,6 +296,19 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
         inf = self.inf_set(word)
         return inf is not None and self.condition.accepts(inf)
 
+    @classmethod
+    def from_table(cls, table: Table) -> DeterministicOmegaAutomaton:
+        """The min-even parity automaton of a :func:`automata.determinise.safra_table`
+        or :func:`~automata.determinise.weak_table` result (its first state initial)."""
+        states, alphabet, transitions, priority = table
+        return cls(
+            states=states,
+            alphabet=alphabet,
+            transitions=transitions,
+            initial=states[0],
+            condition=Parity(priority, order="min", kind="even"),
+        )
+
     def with_condition(self, condition: Condition) -> DeterministicOmegaAutomaton:
         return DeterministicOmegaAutomaton(
             states=self.states,
@@ -357,30 +384,25 @@ class DeterministicOmegaAutomaton(_OmegaAutomaton):
 
     # Conversions live in automata.convert; these are the shortcuts.
     def to_muller(self) -> DeterministicOmegaAutomaton:
-        from automata.convert import to_muller
-
-        return to_muller(self)
+        return convert.to_muller(self)
 
     def to_parity(self, max_states: int | None = None) -> DeterministicOmegaAutomaton:
         """See :func:`automata.convert.to_parity` (``max_states``: the limit on a
         latest appearance record, default ``MAX_RECORD_STATES``)."""
-        from automata.convert import MAX_RECORD_STATES, to_parity
-
-        return to_parity(self, MAX_RECORD_STATES if max_states is None else max_states)
+        limit = convert.MAX_RECORD_STATES if max_states is None else max_states
+        return convert.to_parity(self, limit)
 
     def to_rabin(self, max_states: int | None = None) -> DeterministicOmegaAutomaton:
         """See :func:`automata.convert.to_rabin` (``max_states``: the limit on a
         latest appearance record, default ``MAX_RECORD_STATES``)."""
-        from automata.convert import MAX_RECORD_STATES, to_rabin
-
-        return to_rabin(self, MAX_RECORD_STATES if max_states is None else max_states)
+        limit = convert.MAX_RECORD_STATES if max_states is None else max_states
+        return convert.to_rabin(self, limit)
 
     def to_streett(self, max_states: int | None = None) -> DeterministicOmegaAutomaton:
         """See :func:`automata.convert.to_streett` (``max_states``: the limit on a
         latest appearance record, default ``MAX_RECORD_STATES``)."""
-        from automata.convert import MAX_RECORD_STATES, to_streett
-
-        return to_streett(self, MAX_RECORD_STATES if max_states is None else max_states)
+        limit = convert.MAX_RECORD_STATES if max_states is None else max_states
+        return convert.to_streett(self, limit)
 
 
 class NondeterministicOmegaAutomaton(_OmegaAutomaton):
@@ -389,6 +411,8 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
     ``transitions[q][a]`` is the set of successors of ``q`` on ``a``; a word is
     accepted iff some run from some initial state satisfies the condition.
     """
+
+    initial: frozenset[State]
 
     def __init__(
         self,
@@ -429,6 +453,12 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
     def initial_states(self) -> frozenset[State]:
         return self.initial
 
+    def _drawn_initial(self) -> list[State]:
+        return sorted(self.initial, key=sort_key)
+
+    def _targets(self, value: Any) -> list[State]:
+        return sorted(value, key=sort_key)
+
     def _successors(self, state: State, symbol: Symbol) -> Iterable[State]:
         return sorted(self.transitions.get(state, {}).get(symbol, ()), key=sort_key)
 
@@ -437,14 +467,17 @@ class NondeterministicOmegaAutomaton(_OmegaAutomaton):
             len(t) <= 1 for row in self.transitions.values() for t in row.values()
         )
 
+    def determinised(self) -> DeterministicOmegaAutomaton:
+        """Safra's construction (:mod:`automata.determinise`) for a Büchi or
+        generalised Büchi condition, whether or not the automaton is deterministic."""
+        return DeterministicOmegaAutomaton.from_table(safra_table(self))
+
     def to_deterministic(self) -> DeterministicOmegaAutomaton:
         """An equivalent deterministic automaton: the same one where it already is
         deterministic, else (for a Büchi or generalised Büchi condition) a min-even
         parity automaton of Safra trees (:func:`automata.determinise.determinise`)."""
         if not self.is_deterministic():
-            from automata.determinise import determinise
-
-            return determinise(self)
+            return self.determinised()
         return DeterministicOmegaAutomaton(
             states=self.states,
             alphabet=self.alphabet,

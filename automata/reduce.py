@@ -23,7 +23,8 @@ from collections.abc import Hashable, Sequence
 
 import networkx as nx
 
-from automata._base import reaching, sort_key
+from automata._base import reaching
+from automata._order import sort_key
 from automata.acceptance import Parity
 from automata.errors import ConversionError
 from automata.omega import DeterministicOmegaAutomaton

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from automata._base import (
     Model,
@@ -13,6 +13,7 @@ from automata._base import (
     require_symbol,
     require_word,
 )
+from automata._order import text
 from automata.errors import (
     IncompleteError,
     InvalidArgumentError,
@@ -134,6 +135,12 @@ class Mealy(_Transducer):
             initial=initial,
         )
 
+    def _targets(self, value: Any) -> list[State]:
+        return [value[0]]
+
+    def _edge_text(self, symbol: Symbol, value: Any) -> str:
+        return f"{text(symbol)} / {text(value[1])}"
+
     def step(self, state: State, symbol: Symbol) -> tuple[State, Output]:
         try:
             return self.transitions[state][symbol]
@@ -193,6 +200,9 @@ class Moore(_Transducer):
 
     def _identity(self) -> tuple[object, ...]:
         return (*super()._identity(), self.outputs)
+
+    def _drawn_label(self, state: State) -> str:
+        return f"{text(state)} / {text(self.outputs[state])}"
 
     def transduce(self, word: Iterable[Symbol]) -> tuple[Output, ...]:
         """The outputs of the states visited: ``len(word) + 1`` of them, the initial

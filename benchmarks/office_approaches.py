@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from rewardmachines import RewardMachine, from_ltl
+from rewardmachines.dsl import parse, to_dsl
 from rl.domains import office
 from rl.rm_agents import LEARNERS, AgentConfig, Training, greedy_episode, train
 from rl.wrapper import RewardMachineEnv
@@ -50,9 +51,9 @@ SEEKS = frozenset({"a", "b", "c", "d"})
 
 def restarting(machine: RewardMachine) -> RewardMachine:
     """The episodic machine with δ_f from every terminal state to the initial one."""
-    lines = [machine.to_dsl()]
+    lines = [to_dsl(machine)]
     lines += [f"{u} ~> {machine.initial} : else / 0" for u in sorted(machine.terminal)]
-    return RewardMachine.from_string("\n".join(lines))
+    return parse("\n".join(lines))
 
 
 def shortest(start: office.Cell, goal: office.Cell) -> int:

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
 import sympy
@@ -516,24 +515,8 @@ class RewardMachine:
         result = self.step(u, sigma, sigma_plus)
         return (next_env_state, result.target), result.reward, result.terminal
 
-    # ------------------------------------------------------------------ text and pictures
-    def to_dsl(self) -> str:
-        from rewardmachines.dsl import to_dsl
-
-        return to_dsl(self)
-
-    @classmethod
-    def from_string(cls, text: str, *, path: str = "<string>") -> RewardMachine:
-        from rewardmachines.dsl import parse
-
-        return parse(text, path=path)
-
-    @classmethod
-    def from_file(cls, path: str | Path) -> RewardMachine:
-        from rewardmachines.dsl import load
-
-        return load(path)
-
+    # ------------------------------------------------------------------ pictures
+    # (text: rewardmachines.parse, load and to_dsl, which import this module)
     def to_graphviz(self, *, full_labels: bool = False) -> graphviz.Digraph:
         from rewardmachines.render import to_graphviz
 

@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import graphviz
 
 from rewardmachines.errors import RewardMachineError
 from rewardmachines.formulas import simplified_label, to_text
-from rewardmachines.machine import RewardMachine, Transition
+
+if TYPE_CHECKING:
+    from rewardmachines.machine import RewardMachine, Transition
 
 PALETTE = ("#cfe8ff", "#ffe0b3", "#d9f2d0", "#f7d0e4", "#e6dcf7", "#fff5b3")
 FORMATS = ("svg", "png", "pdf", "dot")

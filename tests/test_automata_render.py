@@ -92,3 +92,18 @@ def test_notebooks_get_svg() -> None:
     dfa = DFA(states={"q"}, alphabet={"a"}, transitions={}, initial="q", final=set())
     svg = dfa._repr_svg_()
     assert svg is not None and svg.lstrip().startswith(("<?xml", "<svg", "<!--"))
+
+
+def test_states_that_are_sets_draw_as_one_state() -> None:
+    # a subset construction's states: a target that is a frozenset is one state
+    one, two = frozenset({1}), frozenset({1, 2})
+    dfa = DFA(
+        states={one, two},
+        alphabet={"a"},
+        transitions={one: {"a": two}, two: {"a": one}},
+        initial=one,
+        final={two},
+    )
+    source = dfa.to_graphviz().source
+    assert "q0 -> q1" in source and "q1 -> q0" in source
+    assert 'label="{1,2}" shape=doublecircle' in source

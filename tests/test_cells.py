@@ -21,6 +21,7 @@ from gantry.sim.env import GantryEnv, observation_labels
 from gantry.sim.evaluation import cell_of
 from gantry.sim.policies import make_policy
 from rewardmachines import builtin, check, load
+from rewardmachines.dsl import to_dsl
 from tests.test_cell_golden import CASES, DATA, digest
 
 CELLS = sorted(shipped_cells())
@@ -114,7 +115,7 @@ def test_generated_labelling_tracks_the_grippers_and_the_rewards(name: str) -> N
 
 def test_generated_machine_of_the_thesis_cell_is_the_shipped_one() -> None:
     assert cell_machine(load_cell("thesis")) == builtin("gantry")
-    assert cell_machine(CellConfig()).to_dsl() == builtin("gantry").to_dsl()
+    assert to_dsl(cell_machine(CellConfig())) == to_dsl(builtin("gantry"))
 
 
 def test_generated_machine_of_the_running_example_behaves_as_the_shipped_one() -> None:

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from rewardmachines import RewardMachine
+from rewardmachines.dsl import parse
 from rl.deep_agents import LEARNERS, DeepAgent, DeepConfig
 from rl.shaping import potentials
 from rl.wrapper import RewardMachineEnv
@@ -42,7 +42,7 @@ def ends(u: str, s: Any, a: int, s_next: Any) -> set[str]:
 
 def corridor_env(learner: str = "crm") -> RewardMachineEnv:
     crm = "thesis" if learner.startswith("crm") else None
-    machine = RewardMachine.from_string(BOTH_ENDS)
+    machine = parse(BOTH_ENDS)
     return RewardMachineEnv(Corridor(), machine, ends, mode="original", crm=crm)
 
 

@@ -85,16 +85,15 @@ def test_gantry_imports_its_layers_downwards(path: Path) -> None:
 
 @pytest.mark.parametrize("package", PACKAGES)
 def test_no_import_circle_inside_a_package(package: str) -> None:
-    """No circle of imports that run when a module loads (``TYPE_CHECKING`` blocks
-    aside); in gantry none through the imports inside functions either (automata's
-    models call their algorithms' modules from convenience methods, lazily, by design)."""
+    """No circle of imports, not even through the imports inside functions
+    (``TYPE_CHECKING`` blocks aside)."""
     import networkx as nx
 
     graph = nx.DiGraph()
     for path in sorted((ROOT / package).rglob("*.py")):
         module = gantry_module(path)
         graph.add_node(module)
-        for other in _imports_within(path, package, lazy=package == "gantry"):
+        for other in _imports_within(path, package, lazy=True):
             if other not in (module, package):
                 graph.add_edge(module, other)
     cycles = list(nx.simple_cycles(graph))

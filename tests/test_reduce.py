@@ -14,7 +14,7 @@ from automata import (
     NondeterministicOmegaAutomaton,
     Parity,
 )
-from automata.determinise import determinise, table_automaton, weak_table
+from automata.determinise import determinise, weak_table
 from automata.reduce import reduce_parity
 from tests.examples import examples
 from tests.strategies import ALPHABET, all_lassos, deterministic_automata, nondeterministic_buchi
@@ -63,7 +63,7 @@ def test_reduced_determinisation_accepts_the_same_lassos(
 
 def _from_table(automaton: NondeterministicOmegaAutomaton) -> DeterministicOmegaAutomaton | None:
     table = weak_table(automaton)
-    return None if table is None else table_automaton(table)
+    return None if table is None else DeterministicOmegaAutomaton.from_table(table)
 
 
 @pytest.mark.slow

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from rewardmachines import RewardMachine
+from rewardmachines.dsl import parse
 from rl.rm_agents import LEARNERS, AgentConfig, greedy_episode, train
 from rl.shaping import machine_values, potentials, shaped
 from rl.wrapper import RewardMachineEnv
@@ -56,7 +56,7 @@ def corridor_labels(u: str, s: Any, a: int, s_next: Any) -> set[str]:
 @pytest.mark.parametrize("learner", LEARNERS)
 def test_each_learner_finds_the_known_optimum(learner: str) -> None:
     """Key at 4 (three steps right), then the door at 0 (four steps left): 7 steps."""
-    machine = RewardMachine.from_string(KEY_DOOR)
+    machine = parse(KEY_DOOR)
     crm = "thesis" if learner.startswith("crm") else None
     env = RewardMachineEnv(Corridor(), machine, corridor_labels, mode="original", crm=crm)
     config = AgentConfig(learner=learner, steps=6000, seed=3)
@@ -67,9 +67,7 @@ def test_each_learner_finds_the_known_optimum(learner: str) -> None:
 
 
 def test_crm_needs_counterfactual_experiences() -> None:
-    env = RewardMachineEnv(
-        Corridor(), RewardMachine.from_string(KEY_DOOR), corridor_labels, mode="original"
-    )
+    env = RewardMachineEnv(Corridor(), parse(KEY_DOOR), corridor_labels, mode="original")
     with pytest.raises(ValueError, match="crm learners need"):
         train(env, AgentConfig(learner="crm"))
 
@@ -83,7 +81,7 @@ def test_bad_settings_are_refused(field: str, value: object) -> None:
 
 
 def test_machine_values_by_value_iteration() -> None:
-    machine = RewardMachine.from_string(KEY_DOOR)
+    machine = parse(KEY_DOOR)
     values = machine_values(machine, 0.9)
     assert values == pytest.approx({"find_key": 0.9, "find_door": 1.0, "open": 0.0})
     assert potentials(machine, 0.9) == pytest.approx(
@@ -95,7 +93,7 @@ def test_shaping_telescopes_along_any_run() -> None:
     """Potential-based shaping adds, along a run from u0 into F, exactly
     sum_t gamma^t (gamma Phi(u_t+1) - Phi(u_t)) = -Phi(u0): the same for every run, so
     the optimal policies stay optimal."""
-    machine = RewardMachine.from_string(KEY_DOOR)
+    machine = parse(KEY_DOOR)
     phi, gamma = potentials(machine, 0.9), 0.9
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -111,7 +109,7 @@ def test_shaping_telescopes_along_any_run() -> None:
 
 
 def test_snapshots_are_taken_every_so_many_steps() -> None:
-    machine = RewardMachine.from_string(KEY_DOOR)
+    machine = parse(KEY_DOOR)
     env = RewardMachineEnv(Corridor(), machine, corridor_labels, mode="original", crm="thesis")
     seen: list[tuple[int, int]] = []
     train(

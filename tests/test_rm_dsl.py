@@ -304,7 +304,7 @@ def test_printing_keeps_the_declared_order_quotes_names_and_writes_large_rewards
     )
     machine = parse(source, path="m.rm")
     assert machine.name == 'say "hi" \\ there'
-    printed = machine.to_dsl()
+    printed = to_dsl(machine)
     assert printed.split("\n\n")[0] == (
         'name "say \\"hi\\" \\\\ there"\npropositions a, b\nstates z, y, D, C, "initial"\n'
         'initial z\nterminal D, C\naccept {z, y}\naccept {z, "initial"}\nassume !(a & b)'

@@ -15,6 +15,7 @@ from rewardmachines import (
     builtin,
     parse,
 )
+from rewardmachines.dsl import load, to_dsl
 from rewardmachines.formulas import valuations as all_valuations
 from tests.examples import examples
 from tests.rm_strategies import machines, valuations
@@ -334,7 +335,7 @@ def test_guards_are_normalised() -> None:
         transitions=[Transition("s", "s", sympy.Xor(a, b))],
     )
     assert machine.transitions[0].guard == sympy.Not(sympy.Equivalent(a, b))
-    assert parse(machine.to_dsl()) == machine
+    assert parse(to_dsl(machine)) == machine
 
 
 def test_a_valuation_that_breaks_assume_is_named_as_such() -> None:
@@ -349,7 +350,7 @@ def test_a_valuation_that_breaks_assume_is_named_as_such() -> None:
 
 def test_product_step_reads_the_forwarding_valuation_at_the_terminal_state() -> None:
     """σ⁺ = L(u_F, s, a, s'): the labelling is asked again, at the terminal state."""
-    machine = RewardMachine.from_string(
+    machine = parse(
         "propositions a, b\ninitial s\nterminal E\naccept {s, t}\n"
         "s -> E : a / 2\ns -> s : !a\nt -> t : true\nE ~> t : b\nE ~> s : !b\n"
     )
@@ -370,7 +371,7 @@ def test_product_step_reads_the_forwarding_valuation_at_the_terminal_state() -> 
 
 
 def test_outgoing_pictures_and_exports_of_a_named_machine() -> None:
-    machine = RewardMachine.from_string(
+    machine = parse(
         "propositions a, b\ninitial s\nstates s, t\ns -> t : (a & b) | (a & !b) / 1\n"
         "s -> s : !a\nt -> t : true\n"
     )
@@ -441,11 +442,11 @@ def test_mealy_keeps_a_state_without_transitions() -> None:
     assert set(mealy.states) == {"s", "idle"}
 
 
-def test_from_string_places_its_errors_in_the_path_given() -> None:
+def test_parse_places_its_errors_in_the_path_given() -> None:
     with pytest.raises(RewardMachineError, match=r"^<string>:2:"):
-        RewardMachine.from_string("initial s\ns -> s : a &\n")
+        parse("initial s\ns -> s : a &\n")
     with pytest.raises(RewardMachineError, match=r"^cell\.rm:2:"):
-        RewardMachine.from_string("initial s\ns -> s : a &\n", path="cell.rm")
+        parse("initial s\ns -> s : a &\n", path="cell.rm")
 
 
 def test_product_step_asks_the_labelling_again_only_when_it_enters_f() -> None:
@@ -473,11 +474,11 @@ def test_equal_machines_hash_equally_and_different_ones_spread() -> None:
     assert len({hash(m) for m in machines}) > 1
 
 
-def test_from_file_reads_the_language_and_places_errors_in_the_file(tmp_path: Path) -> None:
+def test_load_reads_the_language_and_places_errors_in_the_file(tmp_path: Path) -> None:
     good = tmp_path / "good.rm"
     good.write_text("propositions a\ninitial s\ns -> s : a / 1\ns -> s : !a\n", encoding="utf-8")
-    assert RewardMachine.from_file(good) == parse(good.read_text(encoding="utf-8"))
+    assert load(good) == parse(good.read_text(encoding="utf-8"))
     bad = tmp_path / "bad.rm"
     bad.write_text("initial s\ns -> s : a &\n", encoding="utf-8")
     with pytest.raises(RewardMachineError, match=rf"^{re.escape(str(bad))}:2:13: "):
-        RewardMachine.from_file(bad)
+        load(bad)

@@ -10,6 +10,7 @@ from gantry.experiments.options import machine_parser
 from gantry.rm.machine import cell_machine
 from gantry.sim.cellfile import load_cell, resolve_cell
 from gantry.sim.config import ConfigError
+from rewardmachines.dsl import to_dsl
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -27,7 +28,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"# gantry-machine: {len(machine.states)} states, {len(machine.transitions)} "
         "transitions.\n"
     )
-    text = header + machine.to_dsl()
+    text = header + to_dsl(machine)
     if args.output is None:
         print(text, end="")
         return 0

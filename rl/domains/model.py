@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rewardmachines import RewardMachine
+from rewardmachines.dsl import load
 
 MACHINES = Path(__file__).parent / "machines"
 
@@ -120,4 +121,4 @@ def task_machine(world: str, tasks: dict[str, str], task: str) -> RewardMachine:
     ``rl/domains/machines/``)."""
     if task not in tasks:
         raise ValueError(f"unknown {world} task {task!r}; choose from {', '.join(tasks)}")
-    return RewardMachine.from_file(MACHINES / tasks[task])
+    return load(MACHINES / tasks[task])
