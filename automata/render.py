@@ -62,10 +62,10 @@ def to_graphviz(automaton: Drawable, *, name: str = "automaton") -> graphviz.Dig
         labels.setdefault((q, target), []).append(label)
     for (q, r), symbols in labels.items():
         graph.edge(ids[q], ids[r], label=_escape(", ".join(symbols)))
-    legend = automaton._drawn_legend()
-    if legend:
-        text_ = "\\l".join(_escape(line) for line in legend) + "\\l"
-        graph.node("__legend__", label=text_, shape="box", style="rounded", fontsize="9")
+    lines = automaton._drawn_legend()
+    if lines:
+        legend = "\\l".join(_escape(line) for line in lines) + "\\l"
+        graph.node("__legend__", label=legend, shape="box", style="rounded", fontsize="9")
     return graph
 
 

@@ -19,7 +19,7 @@ from rl.seeds import episode_seeds
 
 def first_beat(run: Path) -> tuple[str, float, str]:
     settings = RunSettings.read(run)
-    cell = settings.cell_config(str(run / "settings.json"))
+    cell = settings.cell_config()
     seeds = episode_seeds("review", settings.dqn.review_episodes)
     greedy = Baseline("greedy", cell)
     env = greedy.make_env(cell)

@@ -251,7 +251,6 @@ class DQNLearner(Learner):
         self.optimizer = Adam(self.q.flat, lr=c.learning_rate)
         self.memory = ReplayMemory(c.memory_size, self.input_size, self.n_actions)
         self._gradient_steps = 0
-        self.demonstration = c.demonstration_weight
 
     def restart(self, seed: int) -> None:
         self._initial(seed)
@@ -267,8 +266,7 @@ class DQNLearner(Learner):
     def learn(self, demonstration_weight: float, episode: int) -> float | None:
         c = self.config
         if self.memory.size >= c.min_replay and self.rng.random() < c.train_probability:
-            self.demonstration = demonstration_weight
-            return self.train_step(episode)
+            return self.train_step(episode, demonstration_weight)
         return None
 
     def end_of_period(self) -> None:
@@ -321,12 +319,14 @@ class DQNLearner(Learner):
             return c.mask
         return "neg-inf" if c.act_mask else "none"
 
-    def train_step(self, episode: int = 0) -> float:
-        """One gradient step on a sampled batch; returns the loss."""
+    def train_step(self, episode: int = 0, demonstration_weight: float | None = None) -> float:
+        """One gradient step on a sampled batch; returns the loss. The large-margin
+        loss's weight: ``demonstration_weight``, default the config's."""
         c = self.config
+        weight = c.demonstration_weight if demonstration_weight is None else demonstration_weight
         batch = self.memory.sample(c.batch_size, self.np_rng, masks=self.bootstrap != "none")
         with np.errstate(invalid="ignore", over="ignore"):  # a non-finite loss is caught below
-            loss = self._loss_and_gradients(batch)
+            loss = self._loss_and_gradients(batch, weight)
         if not math.isfinite(loss):
             raise TrainingDiverged(
                 f"the loss is {loss} at episode {episode}, gradient step "
@@ -337,7 +337,7 @@ class DQNLearner(Learner):
         self._gradient_steps += 1
         return loss
 
-    def _loss_and_gradients(self, batch: dict[str, NDArray[Any]]) -> float:
+    def _loss_and_gradients(self, batch: dict[str, NDArray[Any]], weight: float) -> float:
         c = self.config
         next_inputs = batch["next_inputs"]
         masks = batch.get("next_masks")
@@ -353,7 +353,6 @@ class DQNLearner(Learner):
         gamma = np.float32(c.gamma)
         discount = np.power(gamma, batch["durations"]) if c.time_discount else gamma
         target = batch["rewards"] + np.where(batch["terminals"], 0.0, discount * best)
-        weight = self.demonstration
         return self.gradients.loss_and_backward(
             self.q,
             batch["inputs"],

@@ -10,7 +10,7 @@ import zipfile
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,9 +19,6 @@ from rl.errors import RunDamaged
 from rl.learner import Learner, Rows
 from rl.tabular import q_step
 from rl.wrapper import Experience, RewardMachineEnv
-
-if TYPE_CHECKING:
-    pass
 
 
 def _key(observation: NDArray[np.float32]) -> Hashable:

@@ -338,7 +338,9 @@ class Trainer:
         steps = experiences = errors = livelocks = since_reward = 0
         losses: list[float] = []
         done = False
-        demonstrate = bool(self.demonstration_weight()) and self.guide is not None
+        # the weight follows the actions of the attempt, which change between episodes
+        weight = self.demonstration_weight()
+        demonstrate = bool(weight) and self.guide is not None
         while not done:
             expert = self.guide(self.env, info) if demonstrate else -1  # type: ignore[misc]
             action = self.act(obs, mask, info=info)
@@ -350,7 +352,7 @@ class Trainer:
                 obs, action, reward, next_obs, info, terminated, cut, expert
             )
             livelocks += cut
-            loss = self.learner.learn(self.demonstration_weight(), self.episode)
+            loss = self.learner.learn(weight, self.episode)
             if loss is not None:
                 losses.append(loss)
             if info.get("failures") and self.first_failure_episode is None:

@@ -39,3 +39,10 @@ def test_a_new_learner_is_one_registration(tmp_path: Path, monkeypatch: pytest.M
     assert settings["learner"] == "short-dqn" and settings["dqn"]["min_replay"] == 100
     assert eval_main([str(out), "--episodes", "2", "--hours", "0.1"]) == 0
     assert json.loads((out / "evaluation.json").read_text())["learner"] == "short-dqn"
+
+
+def test_each_learner_names_the_file_its_class_writes() -> None:
+    from gantry.experiments.learners import learner_class
+
+    for name, spec in LEARNERS.items():
+        assert spec.model_file == learner_class(name).model_file, name

@@ -52,6 +52,7 @@ def test_a_run_folder_reads_back_as_it_was_trained(tmp_path: Path) -> None:
     settings = RunSettings.read(out)
     assert (settings.approach, settings.preset, settings.dqn.seed) == ("adjusted", "auto", 3)
     assert settings.deadlock_guard and settings.dqn.episodes == 1
+    assert settings.where == str(out / "settings.json")  # where its messages point
     assert settings.cell_config().layout == cell_settings("flow-line")[1].layout
     assert json.loads((out / "settings.json").read_text()) == settings.to_json()
 

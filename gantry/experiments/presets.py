@@ -35,8 +35,8 @@ the greedy dispatching rule on the first review episode:
   as many actions (``extension_actions``, ``extension_restart``: new initial values,
   an empty memory, exploration and demonstrations from their start), keeping its kept
   model until a new one beats it, and ends with the first review whose kept model
-  beats greedy: a run that beats greedy in time ends where it would without it. A budget the user
-  gives holds as it is (unless ``--set extension_actions=N``).
+  beats greedy: a run that beats greedy in time ends where it would without it. A
+  budget the user gives holds as it is (unless ``--set extension_actions=N``).
 """
 
 from __future__ import annotations

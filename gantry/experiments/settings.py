@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +38,8 @@ class RunSettings:
     deadlock_guard: bool = False
     #: the cell file's source and text (None: the thesis's cell)
     cell: Mapping[str, str] | None = None
+    #: where the settings were read from, for the messages (not part of the run)
+    where: str = field(default=FILE, compare=False, repr=False)
 
     def to_json(self) -> dict[str, Any]:
         """The layout of settings.json."""
@@ -57,9 +59,9 @@ class RunSettings:
     def write(self, out: Path) -> None:
         write_text_atomic(out / FILE, json.dumps(self.to_json(), indent=2))
 
-    def cell_config(self, where: str = FILE) -> CellConfig:
+    def cell_config(self) -> CellConfig:
         """The cell the run trains on (read from the kept text, checked again)."""
-        return run_cell({"cell": None if self.cell is None else dict(self.cell)}, where)
+        return run_cell({"cell": None if self.cell is None else dict(self.cell)}, self.where)
 
     def with_budget(self, episodes: int, actions: int, minutes: float | None) -> RunSettings:
         """The same run with another budget (a resumed run that is extended)."""
@@ -117,6 +119,7 @@ class RunSettings:
             minutes=data.get("minutes"),
             deadlock_guard=data.get("deadlock_guard", False),
             cell=cell,
+            where=where,
         )
 
 

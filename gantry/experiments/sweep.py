@@ -700,7 +700,7 @@ def _best_bound(point: Path, evaluation: dict[str, Any]) -> float:
     from gantry.experiments.settings import RunSettings
     from gantry.experiments.training import bounds_of
 
-    cell = RunSettings.read(point).cell_config(str(point / "settings.json"))
+    cell = RunSettings.read(point).cell_config()
     return float(bounds_of(cell, "optimal-cycle" in evaluation.get("baselines", ()))["best"])
 
 

@@ -277,7 +277,7 @@ def _resumed(
     restart = not (out / "checkpoint.pt").exists()
     try:
         settings = RunSettings.read(out)
-        cell = settings.cell_config(str(out / "settings.json"))
+        cell = settings.cell_config()
     except (SpecError, ConfigError) as error:
         raise SpecError(f"--resume: {error}") from None
     rewrite = any(getattr(spec, b) is not None for b in BUDGETS)
@@ -433,7 +433,7 @@ def _trainer(out: Path, settings: RunSettings, cell: CellConfig | None) -> Train
     """The trainer of the run: its learner, environments, probes, review and guide."""
     config = settings.dqn
     if cell is None:
-        cell = settings.cell_config(str(out / "settings.json"))
+        cell = settings.cell_config()
     guard = settings.deadlock_guard
     env = make_env(settings.approach, settings.crm, cell, config.machine_input, guard)
     # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval
@@ -549,7 +549,7 @@ class LearnedPolicy:
         settings = RunSettings.read(out)
         self.approach = settings.approach
         self.learner = settings.learner
-        self.cell = settings.cell_config(str(out / "settings.json"))
+        self.cell = settings.cell_config()
         self.eval_approach = "basic" if self.approach == "basic" else "adjusted"
         self.machine_input = settings.dqn.machine_input
         self.deadlock_guard = settings.deadlock_guard
