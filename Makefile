@@ -58,7 +58,8 @@ mutation: $(STAMP)
 # Every run behind docs/results.md, one sweep folder each under runs/ (many hours on 2
 # cores; rerun to resume), then each sweep's report.
 SWEEPS := thesis learn-fast earlier-budgets cells cell-sizes fast-ten-seeds thirty-minutes-ten-seeds \
-	any-cell any-cell-approaches
+	any-cell any-cell-approaches thesis-auto-ten-seeds fast-then-slow-more-seeds fast-then-slow-crm \
+	fast-then-slow-longer flow-shop-longer three-products-longer flow-line-longer
 results: $(STAMP)
 	for s in $(SWEEPS); do \
 	    $(VENV)/bin/gantry-sweep benchmarks/sweeps/$$s.toml --out runs/$$s; \

@@ -1,0 +1,89 @@
+"""The adjusted and the basic approach at three times the auto preset's budget, beside
+the same seeds at the preset's own budget: docs/results.md's table "A longer budget".
+
+Run: ``python benchmarks/longer_budget_table.py ADJUSTED_SWEEP APPROACHES_SWEEP LONGER...``
+with the folders (or archives) of ``benchmarks/sweeps/any-cell.toml`` and
+``any-cell-approaches.toml`` (the preset's budget) and of any ``*-longer.toml`` sweeps
+(one cell each, both approaches, seeds 0 to 4). Every run is paired against greedy on
+the same 100 validation episodes, so the difference of two approaches on a seed is the
+difference of their paired means; the intervals are 95 % t intervals over the seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from approaches_table import SEEDS, ahead, evaluation, interval, long_run, row
+
+
+def longer_points(root: Path) -> tuple[str, dict[str, list[dict[str, Any]]]]:
+    """The cell of a ``*-longer`` sweep folder and each approach's evaluations by seed."""
+    runs: dict[str, list[dict[str, Any]]] = {}
+    cell = ""
+    for approach in ("adjusted", "basic"):
+        found = []
+        for seed in SEEDS:
+            matches = sorted(root.glob(f"approach-{approach}__cell-*__seed-{seed}"))
+            if len(matches) != 1 or not (matches[0] / "evaluation.json").exists():
+                raise SystemExit(f"{root}: no evaluated {approach} point of seed {seed}")
+            cell = matches[0].name.split("__cell-")[1].split("__")[0]
+            found.append(json.loads((matches[0] / "evaluation.json").read_text()))
+        runs[approach] = found
+    return cell, runs
+
+
+def table(adjusted: Path, approaches: Path, longer: list[Path]) -> str:
+    lines = [
+        row(
+            [
+                "cell",
+                "budget",
+                "adjusted − greedy per seed",
+                "basic − greedy per seed",
+                "adjusted − basic per seed",
+                "adjusted − basic, mean [95 %]",
+                "10 h with failures: adjusted / basic / greedy",
+            ]
+        ),
+        row(["---"] * 7),
+    ]
+    for root in longer:
+        cell, runs = longer_points(root)
+        preset = {
+            "adjusted": [evaluation(adjusted, "adjusted", cell, s) for s in SEEDS],
+            "basic": [evaluation(approaches, "basic", cell, s) for s in SEEDS],
+        }
+        for budget, points in (("the preset's (5 E)", preset), ("three times (15 E)", runs)):
+            pa, pb = ahead(points["adjusted"]), ahead(points["basic"])
+            d = [x - y for x, y in zip(pa, pb, strict=True)]
+            lines.append(
+                row(
+                    [
+                        cell,
+                        budget,
+                        ", ".join(f"{x:+.2f}" for x in pa),
+                        ", ".join(f"{x:+.2f}" for x in pb),
+                        ", ".join(f"{x:+.2f}" for x in d),
+                        interval(d),
+                        f"{long_run(points['adjusted']):.1f} / {long_run(points['basic']):.1f}"
+                        f" / {long_run(points['adjusted'], 'greedy'):.1f}",
+                    ]
+                )
+            )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("adjusted", type=Path)
+    parser.add_argument("approaches", type=Path)
+    parser.add_argument("longer", type=Path, nargs="+")
+    args = parser.parse_args()
+    print(table(args.adjusted, args.approaches, args.longer))
+
+
+if __name__ == "__main__":
+    main()
