@@ -60,6 +60,20 @@ def row(cells: list[str]) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
+def difference_columns(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> list[str]:
+    """Adjusted runs ``a`` and basic runs ``b`` of the same seeds: each against greedy per
+    seed, their differences per seed and over seeds, their 10-hour runs with failures."""
+    pa, pb = ahead(a), ahead(b)
+    d = [x - y for x, y in zip(pa, pb, strict=True)]
+    return [
+        ", ".join(f"{x:+.2f}" for x in pa),
+        ", ".join(f"{x:+.2f}" for x in pb),
+        ", ".join(f"{x:+.2f}" for x in d),
+        interval(d),
+        f"{long_run(a):.1f} / {long_run(b):.1f} / {long_run(a, 'greedy'):.1f}",
+    ]
+
+
 def tables(adjusted: Path, approaches: Path) -> str:
     lines = [
         row(
@@ -77,20 +91,7 @@ def tables(adjusted: Path, approaches: Path) -> str:
     for cell in CELLS:
         a = [evaluation(adjusted, "adjusted", cell, s) for s in SEEDS]
         b = [evaluation(approaches, "basic", cell, s) for s in SEEDS]
-        pa, pb = ahead(a), ahead(b)
-        d = [x - y for x, y in zip(pa, pb, strict=True)]
-        lines.append(
-            row(
-                [
-                    cell,
-                    ", ".join(f"{x:+.2f}" for x in pa),
-                    ", ".join(f"{x:+.2f}" for x in pb),
-                    ", ".join(f"{x:+.2f}" for x in d),
-                    interval(d),
-                    f"{long_run(a):.1f} / {long_run(b):.1f} / {long_run(a, 'greedy'):.1f}",
-                ]
-            )
-        )
+        lines.append(row([cell, *difference_columns(a, b)]))
     lines += [
         "",
         row(

@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from approaches_table import SEEDS, ahead, evaluation, interval, long_run, row
+from approaches_table import SEEDS, difference_columns, evaluation, row
 
 
 def longer_points(root: Path) -> tuple[str, dict[str, list[dict[str, Any]]]]:
@@ -57,22 +57,8 @@ def table(adjusted: Path, approaches: Path, longer: list[Path]) -> str:
             "basic": [evaluation(approaches, "basic", cell, s) for s in SEEDS],
         }
         for budget, points in (("the preset's (5 E)", preset), ("three times (15 E)", runs)):
-            pa, pb = ahead(points["adjusted"]), ahead(points["basic"])
-            d = [x - y for x, y in zip(pa, pb, strict=True)]
-            lines.append(
-                row(
-                    [
-                        cell,
-                        budget,
-                        ", ".join(f"{x:+.2f}" for x in pa),
-                        ", ".join(f"{x:+.2f}" for x in pb),
-                        ", ".join(f"{x:+.2f}" for x in d),
-                        interval(d),
-                        f"{long_run(points['adjusted']):.1f} / {long_run(points['basic']):.1f}"
-                        f" / {long_run(points['adjusted'], 'greedy'):.1f}",
-                    ]
-                )
-            )
+            columns = difference_columns(points["adjusted"], points["basic"])
+            lines.append(row([cell, budget, *columns]))
     return "\n".join(lines)
 
 
