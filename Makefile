@@ -59,7 +59,8 @@ mutation: $(STAMP)
 # cores; rerun to resume), then each sweep's report.
 SWEEPS := thesis learn-fast earlier-budgets cells cell-sizes fast-ten-seeds thirty-minutes-ten-seeds \
 	any-cell any-cell-approaches thesis-auto-ten-seeds fast-then-slow-more-seeds fast-then-slow-crm \
-	fast-then-slow-longer flow-shop-longer three-products-longer flow-line-longer flow-shop-exact-crm
+	fast-then-slow-longer flow-shop-longer three-products-longer flow-line-longer flow-shop-exact-crm \
+	thesis-longer
 results: $(STAMP)
 	for s in $(SWEEPS); do \
 	    $(VENV)/bin/gantry-sweep benchmarks/sweeps/$$s.toml --out runs/$$s; \

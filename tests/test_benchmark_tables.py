@@ -11,7 +11,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "benchmarks" / "data"
-LONGER = ("fast-then-slow-longer", "flow-shop-longer", "three-products-longer", "flow-line-longer")
+LONGER = (
+    "thesis-longer",
+    "fast-then-slow-longer",
+    "flow-shop-longer",
+    "three-products-longer",
+    "flow-line-longer",
+)
 
 
 def table_rows(script: str, *folders: Path) -> list[str]:
