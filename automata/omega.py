@@ -62,11 +62,14 @@ class _OmegaAutomaton(Model):
     def _inputs(self) -> frozenset[Symbol]:
         return self.alphabet
 
+    @cached_property
+    def _drawn_priorities(self) -> dict[State, int]:
+        # built once a diagram, not once a state: priority_map() copies the whole map
+        return self.condition.priority_map() if isinstance(self.condition, Parity) else {}
+
     def _drawn_label(self, state: State) -> str:
-        condition = self.condition
-        if isinstance(condition, Parity) and state in condition.priority_map():
-            return f"{text(state)} : {condition.priority_map()[state]}"
-        return text(state)
+        priority = self._drawn_priorities.get(state)
+        return text(state) if priority is None else f"{text(state)} : {priority}"
 
     def _drawn_accepting(self) -> frozenset[State]:
         return self.condition.accepting if isinstance(self.condition, Buchi) else frozenset()
