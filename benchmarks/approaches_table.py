@@ -60,6 +60,11 @@ def row(cells: list[str]) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
+def header(names: list[str]) -> list[str]:
+    """A table's header row and its rule."""
+    return [row(names), row(["---"] * len(names))]
+
+
 def difference_columns(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> list[str]:
     """Adjusted runs ``a`` and basic runs ``b`` of the same seeds: each against greedy per
     seed, their differences per seed and over seeds, their 10-hour runs with failures."""
@@ -75,26 +80,23 @@ def difference_columns(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> list
 
 
 def tables(adjusted: Path, approaches: Path) -> str:
-    lines = [
-        row(
-            [
-                "cell",
-                "adjusted − greedy",
-                "basic − greedy",
-                "adjusted − basic per seed",
-                "adjusted − basic, mean [95 %]",
-                "10 h with failures: adjusted / basic / greedy (means)",
-            ]
-        ),
-        row(["---"] * 6),
-    ]
+    lines = header(
+        [
+            "cell",
+            "adjusted − greedy",
+            "basic − greedy",
+            "adjusted − basic per seed",
+            "adjusted − basic, mean [95 %]",
+            "10 h with failures: adjusted / basic / greedy (means)",
+        ]
+    )
     for cell in CELLS:
         a = [evaluation(adjusted, "adjusted", cell, s) for s in SEEDS]
         b = [evaluation(approaches, "basic", cell, s) for s in SEEDS]
         lines.append(row([cell, *difference_columns(a, b)]))
     lines += [
         "",
-        row(
+        *header(
             [
                 "cell",
                 "original − greedy per seed",
@@ -106,7 +108,6 @@ def tables(adjusted: Path, approaches: Path) -> str:
                 "10 h with failures: original / adjusted / basic / greedy",
             ]
         ),
-        row(["---"] * 8),
     ]
     for cell in ("thesis", "flow-shop", "large"):
         o = [evaluation(approaches, "original", cell, s) for s in SEEDS]

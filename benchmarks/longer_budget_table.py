@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from approaches_table import SEEDS, difference_columns, evaluation, row
+from approaches_table import SEEDS, difference_columns, evaluation, header, row
 
 
 def longer_points(root: Path) -> tuple[str, dict[str, list[dict[str, Any]]]]:
@@ -36,20 +36,17 @@ def longer_points(root: Path) -> tuple[str, dict[str, list[dict[str, Any]]]]:
 
 
 def table(adjusted: Path, approaches: Path, longer: list[Path]) -> str:
-    lines = [
-        row(
-            [
-                "cell",
-                "budget",
-                "adjusted − greedy per seed",
-                "basic − greedy per seed",
-                "adjusted − basic per seed",
-                "adjusted − basic, mean [95 %]",
-                "10 h with failures: adjusted / basic / greedy",
-            ]
-        ),
-        row(["---"] * 7),
-    ]
+    lines = header(
+        [
+            "cell",
+            "budget",
+            "adjusted − greedy per seed",
+            "basic − greedy per seed",
+            "adjusted − basic per seed",
+            "adjusted − basic, mean [95 %]",
+            "10 h with failures: adjusted / basic / greedy",
+        ]
+    )
     for root in longer:
         cell, runs = longer_points(root)
         preset = {

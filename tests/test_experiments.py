@@ -140,6 +140,7 @@ def test_tabular_learner_trains_evaluates_and_resumes(
         (["--approach", "basic", "--set", 'machine_input="features"'], "no machine state"),
         (["--approach", "basic", "--set", "act_mask=true"], "act_mask is for the reward-machine"),
         (["--set", "crm_samples=-2"], "crm_samples must be a non-negative integer"),
+        (["--approach", "basic", "--load-order"], "--load-order: the basic approach has no"),
     ],
 )
 def test_train_refuses_bad_values(

@@ -35,8 +35,9 @@ settings_strategy = st.builds(
     learner=st.sampled_from(["dqn", "tabular"]),
     minutes=st.none() | st.floats(0.1, 1e4),
     deadlock_guard=st.booleans(),
+    load_order=st.booleans(),
     cell=st.none() | st.just(cell_settings("flow-line")[0]),
-)
+).filter(lambda s: not (s.load_order and s.approach == "basic"))
 
 
 @given(settings_strategy)

@@ -18,7 +18,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         config = load_cell(args.cell)
-        machine = cell_machine(config)
+        machine = cell_machine(config, args.load_order)
     except ConfigError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

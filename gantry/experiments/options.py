@@ -72,4 +72,10 @@ def machine_parser() -> argparse.ArgumentParser:
     parser.add_argument("cell", help=CELL_HELP.removeprefix("the cell: "))
     parser.add_argument("-o", "--output", help="the .rm file to write (default: print it)")
     parser.add_argument("--force", action="store_true", help="replace an existing --output")
+    parser.add_argument(
+        "--load-order",
+        action="store_true",
+        help="the machine also remembers the order in which each stage's stations were "
+        "loaded (gantry-train --load-order)",
+    )
     return parser

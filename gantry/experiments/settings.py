@@ -36,6 +36,8 @@ class RunSettings:
     minutes: float | None = None
     #: gantry's part of the auto rule (gantry.experiments.presets): masks without dead ends
     deadlock_guard: bool = False
+    #: the machine remembers each stage's load order (gantry.rm.machine.cell_machine)
+    load_order: bool = False
     #: the cell file's source and text (None: the thesis's cell)
     cell: Mapping[str, str] | None = None
     #: where the settings were read from, for the messages (not part of the run)
@@ -50,6 +52,7 @@ class RunSettings:
             "learner": self.learner,
             "minutes": self.minutes,
             "deadlock_guard": self.deadlock_guard,
+            "load_order": self.load_order,
             "dqn": dataclasses.asdict(self.dqn),
         }
         if self.cell is not None:
@@ -103,8 +106,11 @@ class RunSettings:
         for key, kinds in (("preset", str), ("crm", str), ("minutes", (int, float, type(None)))):
             if key in data and not isinstance(data[key], kinds):
                 raise bad(key, f"not a {getattr(kinds, '__name__', 'number')}: {data[key]!r}")
-        if not isinstance(data.get("deadlock_guard", False), bool):
-            raise bad("deadlock_guard", f"not true or false: {data['deadlock_guard']!r}")
+        for key in ("deadlock_guard", "load_order"):
+            if not isinstance(data.get(key, False), bool):
+                raise bad(key, f"not true or false: {data[key]!r}")
+        if data.get("load_order") and data["approach"] == "basic":
+            raise bad("load_order", "the basic approach has no reward machine")
         cell = data.get("cell")
         if cell is not None and not (
             isinstance(cell, dict) and all(isinstance(v, str) for v in cell.values())
@@ -118,6 +124,7 @@ class RunSettings:
             learner=learner,
             minutes=data.get("minutes"),
             deadlock_guard=data.get("deadlock_guard", False),
+            load_order=data.get("load_order", False),
             cell=cell,
             where=where,
         )

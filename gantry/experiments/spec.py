@@ -66,6 +66,13 @@ class RunSpec:
     )
     seed: int = field(default=0, metadata=_option())
     double_dqn: bool = field(default=False, metadata=_option())
+    load_order: bool = field(
+        default=False,
+        metadata=_option(
+            "the reward machine also remembers the order in which each stage's stations "
+            "were loaded, which the observation does not show (not for --approach basic)"
+        ),
+    )
     select: str | None = field(
         default=None,
         metadata=_option(

@@ -59,7 +59,16 @@ from gantry.sim.config import is_number
 #: A point's values: a run specification's fields (the DQNConfig fields go under "dqn").
 OPTIONS: dict[str, type] = kinds()
 CHOICES = choices()
-NAME_ORDER = ("approach", "cell", "preset", "learner", "crm", "select", "double_dqn")
+NAME_ORDER = (
+    "approach",
+    "cell",
+    "preset",
+    "learner",
+    "crm",
+    "select",
+    "double_dqn",
+    "load_order",
+)
 TOP = {"name", "train", "grid", "points", "evaluate"}
 #: Two-sided 95 % quantiles of Student's t for 1-30 degrees of freedom.
 T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201,
@@ -249,11 +258,12 @@ def _complete(values: dict[str, Any], where: str) -> None:
 def _name(values: dict[str, Any]) -> str:
     parts = []
     for key in NAME_ORDER:
-        if key in values:
+        # Without the load order a point is named as before the option existed.
+        if key in values and not (key == "load_order" and values[key] is False):
             value = values[key]
             if key == "cell":
                 value = Path(str(value)).stem
-            if key == "double_dqn":
+            if key in ("double_dqn", "load_order"):
                 value = "yes" if value else "no"
             parts.append(f"{key}-{_slug(value)}")
     for field, value in sorted(values.get("dqn", {}).items()):

@@ -80,27 +80,34 @@ def make_env(
     config: CellConfig | None = None,
     machine_input: str = "one-hot",
     deadlock_guard: bool = False,
+    load_order: bool = False,
 ) -> gym.Env[Any, int]:
     """The environment an approach learns on: the cell with its generated machine
     (grippers carried by the machine) or, for ``basic``, the plain cell (grippers seen).
     ``crm=None``: no counterfactual experiences (for acting only). ``machine_input``:
     the machine state as a one-hot (the thesis) or as the grippers' one-hot contents
     ("features", :func:`gantry.rm.machine.state_features`). ``deadlock_guard``: the action
-    masks also refuse loads that leave the cell stuck (:func:`gantry.sim.cell.dead_end`)."""
+    masks also refuse loads that leave the cell stuck (:func:`gantry.sim.cell.dead_end`).
+    ``load_order``: the machine also remembers each stage's load order
+    (:func:`gantry.rm.machine.cell_machine`); not for ``basic``, which has no machine."""
     config = config or CellConfig()
     if approach == "basic":
+        if load_order:
+            raise ValueError("load_order: the basic approach has no reward machine")
         return GantryEnv(config, include_grippers=True, deadlock_guard=deadlock_guard)
     cell = GantryEnv(config, include_grippers=False, deadlock_guard=deadlock_guard)
-    labelling = GantryLabelling(config, deadlock_guard=deadlock_guard)
+    labelling = GantryLabelling(config, deadlock_guard=deadlock_guard, load_order=load_order)
     return RewardMachineEnv(
         cell,
-        machine_for(config),
+        machine_for(config, load_order),
         labelling,
         mode="adjusted" if approach == "adjusted" else "original",
         crm=crm,  # type: ignore[arg-type]
         exact=GantryCounterfactuals(cell, labelling) if crm == "exact" else None,
         state_of=lambda obs, info: info["state"],
-        state_features=state_features(config) if machine_input == "features" else None,
+        state_features=(
+            state_features(config, load_order) if machine_input == "features" else None
+        ),
         action_mask_of=labelling.action_mask,
     )
 
@@ -186,6 +193,7 @@ def train(spec: RunSpec, out: Path, resume: bool = False, tensorboard: bool = Fa
         learner=spec.learner,
         minutes=spec.minutes,
         deadlock_guard=spec.preset == "auto",
+        load_order=spec.load_order,
         cell=cell,
     )
     restart = rewrite = False
@@ -223,6 +231,8 @@ def check_spec(spec: RunSpec, name: Callable[[str], str] = flag) -> None:
         raise SpecError(f"{name('minutes')} must be a positive number, not {spec.minutes}")
     if spec.seed < 0:
         raise SpecError(f"{name('seed')} must be non-negative, not {spec.seed}")
+    if spec.load_order and spec.approach == "basic":
+        raise SpecError(f"{name('load_order')}: the basic approach has no reward machine")
 
 
 def _check_spec(spec: RunSpec, tensorboard: bool) -> None:
@@ -235,7 +245,7 @@ def _train_config(spec: RunSpec, resume: bool, cell_config: CellConfig) -> DQNCo
     """The run's DQNConfig from the preset, the options and the budget."""
     if spec.approach != "basic" and not resume:
         try:  # a machine too large to generate is refused before a run folder is made
-            CellNaming(cell_config)
+            CellNaming(cell_config, spec.load_order)
         except ConfigError as error:
             raise SpecError(f"--cell: {error}") from None
     if (problem := refused(spec.learner, spec, resume)) is not None:
@@ -434,8 +444,8 @@ def _trainer(out: Path, settings: RunSettings, cell: CellConfig | None) -> Train
     config = settings.dqn
     if cell is None:
         cell = settings.cell_config()
-    guard = settings.deadlock_guard
-    env = make_env(settings.approach, settings.crm, cell, config.machine_input, guard)
+    guard, order = settings.deadlock_guard, settings.load_order
+    env = make_env(settings.approach, settings.crm, cell, config.machine_input, guard, order)
     # Model selection by evaluation plays the continuing cell without CRM, as gantry-eval
     # does, but without its livelock guard: the kept model must be good on its own.
     review_env = make_env(
@@ -444,6 +454,7 @@ def _trainer(out: Path, settings: RunSettings, cell: CellConfig | None) -> Train
         cell,
         config.machine_input,
         guard,
+        order,
     )
     learner = learner_class(settings.learner)
     reference = (
@@ -553,6 +564,7 @@ class LearnedPolicy:
         self.eval_approach = "basic" if self.approach == "basic" else "adjusted"
         self.machine_input = settings.dqn.machine_input
         self.deadlock_guard = settings.deadlock_guard
+        self.load_order = settings.load_order
         self.guard_after = settings.dqn.livelock_actions if guard else 0
         self.guarded = self.acted = 0
         self._progress: tuple[int, tuple[int, ...]] | None = None
@@ -564,7 +576,14 @@ class LearnedPolicy:
         self.forward, self.masked = load_application(self.learner, out, settings, env)
 
     def make_env(self, config: CellConfig) -> gym.Env[Any, int]:
-        return make_env(self.eval_approach, None, config, self.machine_input, self.deadlock_guard)
+        return make_env(
+            self.eval_approach,
+            None,
+            config,
+            self.machine_input,
+            self.deadlock_guard,
+            self.load_order,
+        )
 
     def start(self) -> None:
         self._progress, self._still = None, 0

@@ -23,17 +23,29 @@ class GantryLabelling:
     ``config`` (the thesis's two-gripper machine, 9.2, for the default cell; the running
     example's, Table 11.1, for one gripper). ``deadlock_guard``: :meth:`action_mask`
     also refuses the loads after which the cell is stuck (:func:`gantry.sim.cell.dead_end`),
-    as the env's mask does with the same flag."""
+    as the env's mask does with the same flag. ``load_order``: the machine with the
+    stages' load orders; an unload into one of their stations adds ``loaded(X)``."""
 
-    def __init__(self, config: CellConfig | None = None, deadlock_guard: bool = False) -> None:
+    def __init__(
+        self,
+        config: CellConfig | None = None,
+        deadlock_guard: bool = False,
+        load_order: bool = False,
+    ) -> None:
         self.config = config or CellConfig()
         self.deadlock_guard = deadlock_guard
         self.layout = self.config.layout
-        self.naming = CellNaming(self.config)
+        self.naming = CellNaming(self.config, load_order)
         #: machine state -> the gripper contents it stands for
         self.states: dict[str, tuple[int, ...]] = self.naming.states
-        self._by_contents = {v: k for k, v in self.states.items()}
+        # A gripper combination's state with the stages' own order.
+        self._by_contents = {t: self.naming.state_name(t) for t in self.naming.tuples}
         lay = self.layout
+        #: position -> the proposition of loading the station there (remembered ones only)
+        self._loaded = {
+            lay.positions.index(lay.station_names[i]): self.naming.loaded(i)
+            for i in self.naming.ordered_stations
+        }
         self._content = {name: i for i, name in enumerate(lay.content_names)}
         self._content[""] = EMPTY
         self._position = {name: i for i, name in enumerate(lay.positions)}
@@ -54,6 +66,7 @@ class GantryLabelling:
         return self.states.get(u)
 
     def machine_state(self, grippers: tuple[int, ...] | list[int]) -> str:
+        """The state of ``grippers`` (with the stages' own load order)."""
         return self._by_contents[tuple(grippers)]
 
     def __call__(self, u: str, s: CellState, action: int, s_next: CellState) -> frozenset[str]:
@@ -69,11 +82,15 @@ class GantryLabelling:
             return self._statuses(grippers, finished=-1) | {"error"}
         after = list(grippers)
         finished = -1
+        loaded = None
         if gripper >= 0:
             if new == EMPTY and self.layout.finished[grippers[gripper]]:
                 finished = gripper
+            elif new == EMPTY:
+                loaded = self._loaded.get(location)
             after[gripper] = new
-        return self._statuses(tuple(after), finished)
+        label = self._statuses(tuple(after), finished)
+        return label if loaded is None else label | {loaded}
 
     def action_mask(self, u: str, s: CellState) -> list[bool]:
         """The actions that are no error in ``s`` with the grippers machine state ``u``
