@@ -64,3 +64,18 @@ def test_the_longer_budget_table_is_the_archives() -> None:
     text = docs_text()
     for row in rows:
         assert row in text, row
+
+
+@pytest.mark.slow
+def test_the_load_order_table_is_the_archives() -> None:
+    rows = table_rows(
+        "load_order_table.py",
+        DATA / "any-cell-every-seed",
+        DATA / "any-cell-approaches-every-seed",
+        DATA / "load-order",
+        DATA / "any-cell-load-order",
+    )
+    assert len(rows) == 9
+    text = docs_text()
+    for row in rows:
+        assert row in text, row
