@@ -504,6 +504,7 @@ def _solve(
     policy = m.first[:-1].copy()  # the first choice of each state
     identity = scipy.sparse.identity(n, format="csr")
     gain, iteration = 0.0, 0
+    seen: set[bytes] = set()
     while True:
         iteration += 1
         reward = m.reward - gain * lost
@@ -517,8 +518,16 @@ def _solve(
         low, high, _ = _bracket(m, h)
         if report is not None:
             report("iteration", iteration, (high - low) * 3600)
-        if (high - low) * 3600 <= tolerance or (np.array_equal(new, policy) and gain == low):
+        # A policy met before: the iteration cycles among policies that tie to rounding
+        # (seen with scipy 1.17's spsolve), so no choice improves on the last any more.
+        cycling = new.tobytes() in seen
+        if (
+            (high - low) * 3600 <= tolerance
+            or cycling
+            or (np.array_equal(new, policy) and gain == low)
+        ):
             return h, low, high, iteration
+        seen.add(policy.tobytes())
         policy, gain = new, low
 
 
