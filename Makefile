@@ -60,7 +60,7 @@ mutation: $(STAMP)
 SWEEPS := thesis learn-fast earlier-budgets cells cell-sizes fast-ten-seeds thirty-minutes-ten-seeds \
 	any-cell any-cell-approaches thesis-auto-ten-seeds fast-then-slow-more-seeds fast-then-slow-crm \
 	fast-then-slow-longer flow-shop-longer three-products-longer flow-line-longer flow-shop-exact-crm \
-	thesis-longer flow-shop-shaping load-order any-cell-load-order original-load-order
+	thesis-longer flow-shop-shaping load-order any-cell-load-order original-load-order load-order-check
 results: $(STAMP)
 	for s in $(SWEEPS); do \
 	    $(VENV)/bin/gantry-sweep benchmarks/sweeps/$$s.toml --out runs/$$s; \
