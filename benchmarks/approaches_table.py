@@ -42,6 +42,11 @@ def evaluation(root: Path, approach: str, cell: str, seed: int) -> dict[str, Any
     return result
 
 
+def evaluations(root: Path, approach: str, cell: str) -> list[dict[str, Any]]:
+    """The evaluations of ``approach`` on ``cell`` in the sweep ``root``, seed by seed."""
+    return [evaluation(root, approach, cell, s) for s in SEEDS]
+
+
 def interval(values: list[float]) -> str:
     mean = statistics.fmean(values)
     half = stats.t.ppf(0.975, len(values) - 1) * statistics.stdev(values) / math.sqrt(len(values))
@@ -91,8 +96,8 @@ def tables(adjusted: Path, approaches: Path) -> str:
         ]
     )
     for cell in CELLS:
-        a = [evaluation(adjusted, "adjusted", cell, s) for s in SEEDS]
-        b = [evaluation(approaches, "basic", cell, s) for s in SEEDS]
+        a = evaluations(adjusted, "adjusted", cell)
+        b = evaluations(approaches, "basic", cell)
         lines.append(row([cell, *difference_columns(a, b)]))
     lines += [
         "",
@@ -110,9 +115,9 @@ def tables(adjusted: Path, approaches: Path) -> str:
         ),
     ]
     for cell in ("thesis", "flow-shop", "large"):
-        o = [evaluation(approaches, "original", cell, s) for s in SEEDS]
-        a = [evaluation(adjusted, "adjusted", cell, s) for s in SEEDS]
-        b = [evaluation(approaches, "basic", cell, s) for s in SEEDS]
+        o = evaluations(approaches, "original", cell)
+        a = evaluations(adjusted, "adjusted", cell)
+        b = evaluations(approaches, "basic", cell)
         po, pa, pb = ahead(o), ahead(a), ahead(b)
         lines.append(
             row(

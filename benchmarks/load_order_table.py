@@ -23,7 +23,7 @@ from approaches_table import (
     SEEDS,
     ahead,
     difference_columns,
-    evaluation,
+    evaluations,
     header,
     interval,
     row,
@@ -69,8 +69,8 @@ def tables(adjusted: Path, approaches: Path, folders: list[Path]) -> str:
         ]
     )
     for cell in CELLS:
-        plain = [evaluation(adjusted, "adjusted", cell, s) for s in SEEDS]
-        basic = [evaluation(approaches, "basic", cell, s) for s in SEEDS]
+        plain = evaluations(adjusted, "adjusted", cell)
+        basic = evaluations(approaches, "basic", cell)
         if remembers(cell):
             found = [ordered(folders, cell, s) for s in SEEDS]
             if any(f is None for f in found):

@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from approaches_table import SEEDS, difference_columns, evaluation, header, row
+from approaches_table import SEEDS, difference_columns, evaluations, header, row
 
 
 def longer_points(root: Path) -> tuple[str, dict[str, list[dict[str, Any]]]]:
@@ -50,8 +50,8 @@ def table(adjusted: Path, approaches: Path, longer: list[Path]) -> str:
     for root in longer:
         cell, runs = longer_points(root)
         preset = {
-            "adjusted": [evaluation(adjusted, "adjusted", cell, s) for s in SEEDS],
-            "basic": [evaluation(approaches, "basic", cell, s) for s in SEEDS],
+            "adjusted": evaluations(adjusted, "adjusted", cell),
+            "basic": evaluations(approaches, "basic", cell),
         }
         for budget, points in (("the preset's (5 E)", preset), ("three times (15 E)", runs)):
             columns = difference_columns(points["adjusted"], points["basic"])
