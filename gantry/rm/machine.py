@@ -46,7 +46,6 @@ class CellNaming:
     def __init__(self, config: CellConfig, load_order: bool = False) -> None:
         lay = config.layout
         self.config = config
-        self.load_order = load_order
         self.grippers = config.grippers
         #: With load_order: each stage of several stations, as (name, station indices).
         self.order_stages: list[tuple[str, tuple[int, ...]]] = (
@@ -82,11 +81,13 @@ class CellNaming:
             )
         self.tuples = list(itertools.product(range(len(lay.contents)), repeat=self.grippers))
         #: machine state -> the gripper contents it stands for
-        self.states = {self.state_name(t, order): t for t in self.tuples for order in self.orders}
+        self.states: dict[str, tuple[int, ...]] = {}
         #: machine state -> the stages' load orders it stands for
-        self.order_of = {
-            self.state_name(t, order): order for t in self.tuples for order in self.orders
-        }
+        self.order_of: dict[str, tuple[tuple[int, ...], ...]] = {}
+        for t in self.tuples:
+            for order in self.orders:
+                name = self.state_name(t, order)
+                self.states[name], self.order_of[name] = t, order
 
     def gripper(self, g: int) -> str:
         return f"g{g + 1}"
