@@ -74,6 +74,15 @@ class DQNConfig:
     select: Literal["review", "evaluate"] = "review"
     select_every: int = 25
     review_episodes: int = 5
+    #: > 0 (with ``select="evaluate"``): this many of the reviews' best models are
+    #: kept as candidates, and when training ends each plays ``confirm_episodes``
+    #: further review episodes (the review stream's next ones); the candidate best on
+    #: those (paired against the reference: mean - 2 se) becomes the application
+    #: model. The best of many reviews on 20 episodes is partly luck (its review
+    #: overstates it); a second test on other episodes corrects for it. 0: the
+    #: review's best is kept.
+    confirm_candidates: int = 0
+    confirm_episodes: int = 0
     seed: int = 0
     checkpoint_every: int = 25  # episodes
     #: > 0: potential-based shaping of the machine's reward (rl.shaping; the reward-
@@ -219,12 +228,20 @@ def _check_schedule(c: DQNConfig) -> None:
     for name in CHOICES:
         _check_choice(name, getattr(c, name))
     names = ("crm_samples", "livelock_actions", "actions", "extension_actions")
-    for name in (*names, "demonstration_decay_actions"):
+    confirm = ("confirm_candidates", "confirm_episodes")
+    for name in (*names, *confirm, "demonstration_decay_actions"):
         value = getattr(c, name)
         if not isinstance(value, int) or isinstance(value, bool) or value < 0:
             raise ValueError(f"{name} must be a non-negative integer, not {value!r}")
     if not 0 <= c.guide_probability <= 1:
         raise ValueError(f"guide_probability must be in [0, 1], not {c.guide_probability}")
+    if (c.confirm_candidates > 0) != (c.confirm_episodes > 0):
+        raise ValueError(
+            "confirm_candidates and confirm_episodes go together (both > 0, or both 0), "
+            f"not {c.confirm_candidates} and {c.confirm_episodes}"
+        )
+    if c.confirm_candidates and c.select != "evaluate":
+        raise ValueError("confirm_candidates needs select='evaluate' (review episodes to confirm)")
     for name in ("demonstration_weight", "demonstration_margin", "demonstration_final"):
         if not 0 <= getattr(c, name) < math.inf:
             raise ValueError(f"{name} must be a non-negative number, not {getattr(c, name)}")
@@ -274,6 +291,12 @@ class DQNLearner(Learner):
 
     def keep(self) -> None:
         self.application.load(self.q)
+
+    def snapshot(self) -> NDArray[np.float32]:
+        return self.q.flat.copy()
+
+    def restore(self, snapshot: Any) -> None:
+        self.q.flat[:] = snapshot
 
     def save(self, folder: Path) -> None:
         save_model(self.application, folder / self.model_file)

@@ -87,6 +87,14 @@ class Learner(ABC):
         """Keep the online values as the application model."""
 
     @abstractmethod
+    def snapshot(self) -> Any:
+        """A copy of the online values (a candidate model), for :meth:`restore`."""
+
+    @abstractmethod
+    def restore(self, snapshot: Any) -> None:
+        """The online values become ``snapshot``'s (a candidate played, or kept)."""
+
+    @abstractmethod
     def save(self, folder: Path) -> None:
         """Write the application model to ``folder / model_file`` (atomically)."""
 

@@ -174,6 +174,12 @@ class TabularLearner(Learner):
     def keep(self) -> None:
         self.application_table = {k: v.copy() for k, v in self.table.items()}
 
+    def snapshot(self) -> dict[bytes, NDArray[np.float64]]:
+        return {k: v.copy() for k, v in self.table.items()}
+
+    def restore(self, snapshot: Any) -> None:
+        self.table = {k: np.array(v) for k, v in snapshot.items()}
+
     def save(self, folder: Path) -> None:
         save_table(
             self.application_table, self.input_size, self.n_actions, folder / self.model_file

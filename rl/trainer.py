@@ -142,15 +142,24 @@ class Trainer:
         self.attempt_start = 0
         self.stop_requested = False
         self.interrupted = False  # stopped by a signal, not by its budget
-        self._review_seeds = review_seeds(config.review_episodes)
-        if reference is not None and len(reference) != len(self._review_seeds):
+        n, m = config.review_episodes, config.confirm_episodes
+        seeds = review_seeds(n + m)
+        self._review_seeds, self._confirm_seeds = seeds[:n], seeds[n:]
+        if reference is not None and len(reference) != len(seeds):
             raise ValueError(
-                f"reference: {len(reference)} throughputs for {len(self._review_seeds)} "
-                "review episodes"
+                f"reference: {len(reference)} throughputs for {len(seeds)} review episodes"
+                + (f" ({n} to review, {m} to confirm)" if m else "")
             )
-        self.reference = None if reference is None else [float(x) for x in reference]
+        ref = None if reference is None else [float(x) for x in reference]
+        self.reference = None if ref is None else ref[:n]
+        self.confirm_reference = None if ref is None else ref[n:]
         #: The kept model's review against the reference (see :meth:`selection`).
         self.kept: dict[str, Any] | None = None
+        #: The reviews' best models (``confirm_candidates``), best first: each with its
+        #: review, its values, and its confirmation once played (:meth:`confirm`).
+        self.candidates: list[dict[str, Any]] = []
+        #: The confirmation's figures of every candidate and which one was kept.
+        self.confirmation: dict[str, Any] | None = None
 
     def _machine_inputs(self, env: gym.Env[Any, int], config: DQNConfig) -> None:
         """The input columns of the environment and the machine, the machine states'
@@ -311,6 +320,8 @@ class Trainer:
         }
         if self.kept is not None:
             result.update(self.kept)
+        if self.confirmation is not None:
+            result["confirmation"] = self.confirmation
         return result
 
     def greedy_throughput(self, env: gym.Env[Any, int], seed: int) -> float:
@@ -452,7 +463,75 @@ class Trainer:
                 "kept_actions": self.actions_total,
                 **(paired or {}),
             }
+        if c.select == "evaluate" and selection_score is not None:
+            self._add_candidate(selection_score, paired)
         return app_updated, review_score, paired
+
+    def _add_candidate(self, score: float, paired: dict[str, Any] | None) -> None:
+        """The reviewed model joins the candidates if it is among the best so far."""
+        k = self.config.confirm_candidates
+        if not k or (len(self.candidates) == k and score <= self.candidates[-1]["score"]):
+            return
+        self.candidates.append(
+            {
+                "score": score,
+                "kept_episode": self.episode,
+                "kept_actions": self.actions_total,
+                **(paired or {}),
+                "values": self.learner.snapshot(),
+                "confirmation": None,
+            }
+        )
+        # stable: of equal scores the earlier model stays ahead, as in the review's rule
+        self.candidates.sort(key=lambda c: -c["score"])
+        del self.candidates[k:]
+        self.confirmation = None
+
+    def confirm(self) -> dict[str, Any] | None:
+        """Play each candidate on the confirmation episodes and keep the best as the
+        application model (paired against the reference: the highest mean - 2 se; else
+        the highest mean throughput). Candidates played before are not played again.
+        Returns the confirmation's figures (None without candidates)."""
+        if not self.candidates:
+            return None
+        online = self.learner.snapshot()
+        for candidate in self.candidates:
+            if candidate["confirmation"] is None:
+                self.learner.restore(candidate["values"])
+                scores = [
+                    self.greedy_throughput(self.review_env, seed) for seed in self._confirm_seeds
+                ]
+                result: dict[str, Any] = {"throughput": float(np.mean(scores))}
+                if self.confirm_reference is not None:
+                    result.update(paired_difference(scores, self.confirm_reference))
+                    result["score"] = result["difference"] - 2 * result["standard_error"]
+                else:
+                    result["score"] = result["throughput"]
+                candidate["confirmation"] = result
+        best = max(
+            range(len(self.candidates)), key=lambda i: self.candidates[i]["confirmation"]["score"]
+        )
+        chosen = self.candidates[best]
+        self.learner.restore(chosen["values"])
+        self.learner.keep()
+        self.learner.restore(online)
+        review = {k: v for k, v in chosen.items() if k not in ("values", "confirmation", "score")}
+        self.kept = review
+        self.confirmation = {
+            "episodes": len(self._confirm_seeds),
+            "chosen": best,
+            **{k: v for k, v in chosen["confirmation"].items() if k != "score"},
+            "candidates": [
+                {
+                    "kept_episode": c["kept_episode"],
+                    "kept_actions": c["kept_actions"],
+                    "review_score": c["score"],
+                    **{f"confirmation_{k}": v for k, v in c["confirmation"].items()},
+                }
+                for c in self.candidates
+            ],
+        }
+        return self.confirmation
 
     def probe_values(self) -> dict[str, list[float]]:
         """The Q-network's values of every action in each probe state."""
@@ -507,6 +586,9 @@ class Trainer:
                     if due or self.episode == goal or self.spent():
                         self.save()
                         last_save = time.monotonic()
+                if not self.interrupted and self.candidates and self.confirmation is None:
+                    self.confirm()
+                    self.save()
             if self.stop_requested:
                 self.save()
             self.write_memory_statistics("end")
@@ -554,6 +636,8 @@ class Trainer:
             "review": list(self.review),
             "application_score": self.application_score,
             "kept": self.kept,
+            "candidates": self.candidates,
+            "confirmation": self.confirmation,
             "first_failure_episode": self.first_failure_episode,
             "first_fill_recorded": self.first_fill_recorded,
             "budget_episode": self.budget_episode,
@@ -595,6 +679,8 @@ class Trainer:
         self.actions_total, self.review = state["actions_total"], list(state["review"])
         self.application_score = state["application_score"]
         self.kept = state.get("kept")
+        self.candidates = list(state.get("candidates", []))
+        self.confirmation = state.get("confirmation")
         self.first_failure_episode = state["first_failure_episode"]
         self.first_fill_recorded = state["first_fill_recorded"]
         self.budget_episode = state.get("budget_episode")

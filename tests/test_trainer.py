@@ -62,6 +62,12 @@ class Counting(Learner):
     def keep(self) -> None:
         self.kept = self.added
 
+    def snapshot(self) -> Any:
+        return self.added
+
+    def restore(self, snapshot: Any) -> None:
+        self.added = snapshot
+
     def save(self, folder: Path) -> None:
         (folder / self.model_file).write_text(json.dumps(self.kept))
 
@@ -260,3 +266,122 @@ def test_a_restarted_dqn_keeps_its_application_model() -> None:
     assert learner.memory.size == 0 and learner.gradient_steps == 0
     assert not np.array_equal(learner.q.flat, before)
     assert np.all(learner.application.flat == 7.0)
+
+
+class Payoffs(Steps):
+    """Steps whose better action depends on the episode: on the confirmation episodes
+    (``confirming``) action 0 earns 1 and action 1 nothing; elsewhere action 1 earns 1
+    and action 0 earns 0.9."""
+
+    def __init__(self, confirming: set[int]) -> None:
+        self.confirming = confirming
+        self.flipped = False
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        self.flipped = seed in self.confirming
+        return super().reset(seed=seed)
+
+    def step(self, action: int) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        obs, _, terminated, truncated, info = super().step(action)
+        reward = float(action == 0) if self.flipped else (1.0 if action == 1 else 0.9)
+        return obs, reward, terminated, truncated, info
+
+
+class Switching(Counting):
+    """Prefers action 1 for its first 10 experiences, action 0 after them."""
+
+    def q_values(self, inputs: NDArray[np.float32]) -> NDArray[np.float32]:
+        row = [0.0, 1.0] if self.added < 10 else [1.0, 0.0]
+        return np.tile(np.array(row, np.float32), (len(inputs), 1))
+
+
+CONFIRMED = config(
+    select="evaluate", select_every=1, review_episodes=2, confirm_candidates=2, confirm_episodes=3
+)
+
+
+def confirming_env() -> Payoffs:
+    from rl.seeds import review_seeds
+
+    return Payoffs(set(review_seeds(5)[2:]))
+
+
+def test_the_confirmation_keeps_the_candidate_best_on_further_review_episodes(
+    tmp_path: Path,
+) -> None:
+    """The model of episode 0 (action 1) is the review's best, 0.5 against 0.45, but
+    earns nothing on the confirmation's episodes, where episode 1's (action 0) earns 0.5."""
+    runs = {}
+    for name, c in (
+        ("confirmed", CONFIRMED),
+        ("plain", config(**{**vars(CONFIRMED), "confirm_candidates": 0, "confirm_episodes": 0})),
+    ):
+        reference = [0.0] * (c.review_episodes + c.confirm_episodes)
+        trainer = Trainer(
+            confirming_env(), c, tmp_path / name, learner=Switching, reference=reference
+        )
+        trainer.train()
+        runs[name] = json.loads((tmp_path / name / "selection.json").read_text())
+        assert isinstance(trainer.learner, Switching) and trainer.learner.added == 20
+    plain, confirmed = runs["plain"], runs["confirmed"]
+    assert plain["kept_episode"] == 0 and "confirmation" not in plain
+    assert json.loads((tmp_path / "plain" / "counts.json").read_text()) == 5
+    assert confirmed["kept_episode"] == 1 and confirmed["difference"] == pytest.approx(0.45)
+    confirmation = confirmed["confirmation"]
+    assert confirmation["episodes"] == 3 and confirmation["chosen"] == 1
+    assert confirmation["difference"] == pytest.approx(0.5) and confirmation["beats_reference"]
+    assert [c["kept_episode"] for c in confirmation["candidates"]] == [0, 1]
+    assert [c["confirmation_throughput"] for c in confirmation["candidates"]] == [0.0, 0.5]
+    # the application model is episode 1's (10 experiences), the online values go on
+    assert json.loads((tmp_path / "confirmed" / "counts.json").read_text()) == 10
+
+
+def test_a_confirmed_run_resumes_to_the_same_choice(tmp_path: Path) -> None:
+    """A run stopped by a signal confirms nothing; resumed, it ends as the whole run."""
+    reference = [0.0] * 5
+
+    def run(name: str) -> Trainer:
+        env = confirming_env()
+        return Trainer(env, CONFIRMED, tmp_path / name, learner=Switching, reference=reference)
+
+    whole = run("whole")
+    whole.train()
+    part = run("part")
+
+    def stop(record: dict[str, Any]) -> None:
+        if record["episode"] == 1:
+            part.stop_requested = part.interrupted = True
+
+    part.train(on_episode=stop)
+    assert part.episode == 2 and len(part.candidates) == 2
+    assert json.loads((tmp_path / "part" / "selection.json").read_text())["kept_episode"] == 0
+    assert part.confirmation is None
+    resumed = run("part")
+    resumed.resume()
+    assert [c["kept_episode"] for c in resumed.candidates] == [0, 1]
+    resumed.train()
+    assert resumed.selection() == whole.selection()
+    assert resumed.selection()["confirmation"]["chosen"] == 1
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"confirm_candidates": 3}, "go together"),
+        ({"confirm_episodes": 3}, "go together"),
+        ({"confirm_candidates": -1, "confirm_episodes": 3}, "non-negative"),
+        ({"confirm_candidates": 2, "confirm_episodes": 3}, "select='evaluate'"),
+    ],
+)
+def test_a_confirmation_needs_both_numbers_and_review_episodes(
+    tmp_path: Path, changes: dict[str, Any], message: str
+) -> None:
+    with pytest.raises(ValueError, match=message):
+        Trainer(Steps(), config(**changes), tmp_path, learner=Counting)
+
+
+def test_a_reference_must_cover_the_confirmation_too(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match=r"2 to review, 3 to confirm"):
+        Trainer(Steps(), CONFIRMED, tmp_path, learner=Counting, reference=[0.0] * 2)

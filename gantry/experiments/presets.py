@@ -28,7 +28,10 @@ the greedy dispatching rule on the first review episode:
 - Every approach's masks refuse the loads after which the cell is stuck for good
   (``gantry.sim.cell.dead_end``; ``deadlock_guard`` in settings.json, set by ``gantry-train``).
 - Model selection plays 20 review episodes every 10 episodes, each paired against
-  greedy on the same episodes.
+  greedy on the same episodes; the five best models of these reviews are kept as
+  candidates, and when training ends each plays 100 further review episodes (paired
+  against greedy too): the best on those (mean - 2 se) is the application model. The
+  best of many 20-episode reviews is partly luck, and its review overstates it.
 - Without ``--episodes``, ``--minutes`` or ``--actions``, the budget is five times
   the exploration's length in actions, and a run whose kept model does not beat greedy
   on its review episodes when that budget is spent learns again from scratch for up to
@@ -116,6 +119,10 @@ MAX_EXPERIENCES = 9
 AUTO_EXPERIENCES = 1
 GUIDE_PROBABILITY = 0.5
 REVIEW_EPISODES = 20
+#: The reviews' best models that training's end confirms, on as many further review
+#: episodes as validation has.
+CONFIRM_CANDIDATES = 5
+CONFIRM_EPISODES = 100
 
 
 def check_preset(approach: str, preset: str) -> str | None:
@@ -148,6 +155,8 @@ def auto_config(approach: str, cell: CellConfig) -> DQNConfig:
         "demonstration_decay_actions": 2 * exploration,
         "livelock_actions": max(20, math.ceil(4 * a)),
         "review_episodes": REVIEW_EPISODES,
+        "confirm_candidates": CONFIRM_CANDIDATES,
+        "confirm_episodes": CONFIRM_EPISODES,
         "extension_actions": 5 * exploration,
         "extension_restart": True,
     }

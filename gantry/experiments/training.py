@@ -458,7 +458,9 @@ def _trainer(out: Path, settings: RunSettings, cell: CellConfig | None) -> Train
     )
     learner = learner_class(settings.learner)
     reference = (
-        greedy_reference(cell, config.review_episodes) if config.select == "evaluate" else None
+        greedy_reference(cell, config.review_episodes + config.confirm_episodes)
+        if config.select == "evaluate"
+        else None
     )
     trainer = Trainer(
         env,
@@ -504,10 +506,20 @@ def selection_text(selection: dict[str, Any]) -> str | None:
     longer = ""
     if selection.get("extended"):
         longer = f" (training went on past its action budget, to {selection['actions_total']:,})"
-    if selection["beats_reference"]:
-        return f"the kept model beats greedy on its {n} review episodes{longer}: {figures}"
+    test, beats = f"its {n} review episodes", selection["beats_reference"]
+    if (confirmation := selection.get("confirmation")) is not None and "difference" in confirmation:
+        m, k = confirmation["episodes"], len(confirmation["candidates"])
+        test = f"{m} further review episodes, the best of {k} candidates on them"
+        beats = confirmation["beats_reference"]
+        figures = (
+            f"{confirmation['difference']:+.2f} parts/h (standard error "
+            f"{confirmation['standard_error']:.2f}, {confirmation['wins']} wins of {m}; "
+            f"on its {n} review episodes {selection['difference']:+.2f})"
+        )
+    if beats:
+        return f"the kept model beats greedy on {test}{longer}: {figures}"
     return (
-        f"WARNING: the kept model does NOT beat greedy on its {n} review episodes"
+        f"WARNING: the kept model does NOT beat greedy on {test}"
         f"{longer}: {figures}; greedy is the better policy for this cell until a longer "
         "run does"
     )
