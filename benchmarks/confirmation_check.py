@@ -82,11 +82,12 @@ def _agent(folder: Path, point: Path, values: np.ndarray[Any, Any]) -> LearnedPo
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("sweep", type=Path)
+    parser.add_argument("--episodes", type=int, default=100, help="validation episodes")
     args = parser.parse_args()
     for point in sorted(p for p in args.sweep.iterdir() if (p / "selection.json").exists()):
         if (point / FILE).exists():
             continue
-        result = review_best(point)
+        result = review_best(point, args.episodes)
         if result is None:
             continue
         (point / FILE).write_text(json.dumps(result, indent=2))

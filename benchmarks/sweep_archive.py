@@ -2,7 +2,8 @@
 
 Run: ``python benchmarks/sweep_archive.py SWEEP_DIR ARCHIVE_DIR``. Copies the sweep's
 record (sweep.json) and, for every point that was trained and evaluated, its small
-files (point.json, settings.json, evaluation.json, memory_stats.json) into ARCHIVE_DIR,
+files (point.json, settings.json, evaluation.json, memory_stats.json, selection.json,
+and review_best.json where benchmarks/confirmation_check.py wrote one) into ARCHIVE_DIR,
 which ``gantry-sweep --report`` reads as it reads the sweep folder. Copying ARCHIVE_DIR
 back to a folder and running the sweep there (``gantry-sweep SWEEP.toml --out FOLDER``)
 skips the archived points and runs the others: a long sweep can go on across machines
@@ -18,7 +19,14 @@ import shutil
 import sys
 from pathlib import Path
 
-KEPT = ("point.json", "settings.json", "evaluation.json", "memory_stats.json", "selection.json")
+KEPT = (
+    "point.json",
+    "settings.json",
+    "evaluation.json",
+    "memory_stats.json",
+    "selection.json",
+    "review_best.json",  # benchmarks/confirmation_check.py
+)
 
 
 def archive(source: Path, target: Path) -> list[str]:

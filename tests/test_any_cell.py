@@ -250,6 +250,27 @@ def test_the_selection_verdict_text() -> None:
     assert "+1.50 parts/h (standard error 0.50, 8 wins of 10)" in good
     bad = selection_text({**base, "beats_reference": False})
     assert bad is not None and bad.startswith("WARNING")
+    confirmed = {
+        "episodes": 100,
+        "candidates": [{}] * 5,
+        "difference": -0.4,
+        "standard_error": 0.3,
+        "wins": 45,
+        "beats_reference": False,
+    }
+    # the confirmation's test decides, whatever the review said
+    doubted = selection_text({**base, "beats_reference": True, "confirmation": confirmed})
+    assert doubted is not None and doubted.startswith(
+        "WARNING: the kept model does NOT beat greedy on 100 further review episodes, "
+        "the best of 5 candidates on them"
+    )
+    assert (
+        "-0.40 parts/h (standard error 0.30, 45 wins of 100; on its 10 review episodes +1.50)"
+        in doubted
+    )
+    confirmed.update(difference=0.9, beats_reference=True)
+    sure = selection_text({**base, "beats_reference": False, "confirmation": confirmed})
+    assert sure is not None and sure.startswith("the kept model beats greedy on 100 further")
 
 
 # ---------------------------------------------------------------- --preset auto
@@ -262,6 +283,7 @@ def test_the_auto_preset_follows_the_rule() -> None:
     assert thesis.epsilon_decay_actions == 30_000 and thesis.crm_samples == 1
     assert thesis.machine_input == "features" and thesis.act_mask
     assert thesis.guide_probability == 0.5 and thesis.review_episodes == 20
+    assert thesis.confirm_candidates == 5 and thesis.confirm_episodes == 100
     assert thesis.demonstration_weight == 1.0 and thesis.demonstration_decay_actions == 60_000
     assert thesis.livelock_actions == max(20, math.ceil(4 * actions_per_part(CellConfig())))
     assert auto_budget(thesis) == 150_000 and thesis.extension_actions == 150_000
@@ -300,6 +322,23 @@ def test_an_auto_run_keeps_its_budget_across_a_resume(tmp_path: Path) -> None:
     rows = records(out)
     assert rows[-1]["actions_total"] >= 1200 > rows[-2]["actions_total"]
     assert json.loads((out / "settings.json").read_text())["dqn"]["actions"] == 1200
+
+
+def test_an_auto_run_confirms_its_kept_model(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Ten episodes of the thesis's cell: one review, so one candidate, confirmed on 100
+    further review episodes against greedy; the run's last words give both tests."""
+    out = tmp_path / "auto"
+    argv = ["--preset", "auto", "--actions", "2500", "--out", str(out)]
+    assert train_main(argv) == 0
+    selection = json.loads((out / "selection.json").read_text())
+    confirmation = selection["confirmation"]
+    assert confirmation["episodes"] == 100 and confirmation["chosen"] == 0
+    assert [c["kept_episode"] for c in confirmation["candidates"]] == [9]
+    assert selection["kept_episode"] == 9
+    words = capsys.readouterr()
+    assert "greedy on 100 further review episodes: " in words.out + words.err
 
 
 @pytest.mark.slow

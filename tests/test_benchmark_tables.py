@@ -79,3 +79,36 @@ def test_the_load_order_table_is_the_archives() -> None:
     text = docs_text()
     for row in rows:
         assert row in text, row
+
+
+@pytest.mark.slow
+def test_the_confirmation_check_plays_the_reviews_choice(tmp_path: Path) -> None:
+    """benchmarks/confirmation_check.py rebuilds the review's choice from the
+    checkpoint: with one candidate that is the application model, so (told that the
+    confirmation chose another) it must play as the run's own policy does."""
+    import json
+
+    from gantry.experiments.training import LearnedPolicy, train_main
+    from gantry.sim.evaluation import Baseline, paired, play
+    from rl.seeds import episode_seeds
+
+    sweep = tmp_path / "sweep"
+    out = sweep / "run"
+    assert train_main(["--preset", "auto", "--actions", "2500", "--out", str(out)]) == 0
+    selection = json.loads((out / "selection.json").read_text())
+    assert len(selection["confirmation"]["candidates"]) == 1
+    selection["confirmation"]["chosen"] = 1
+    (out / "selection.json").write_text(json.dumps(selection))
+    script = ROOT / "benchmarks" / "confirmation_check.py"
+    subprocess.run([sys.executable, str(script), str(sweep), "--episodes", "3"], check=True)
+    best = json.loads((out / "review_best.json").read_text())
+    assert not best["same_as_kept"] and best["kept_episode"] == selection["kept_episode"]
+    agent = LearnedPolicy(out)
+    cell = agent.cell
+    greedy = Baseline("greedy", cell)
+    seeds = episode_seeds("validation", 3)
+    played = [
+        [play(policy, cell, seed, policy.make_env(cell)) for seed in seeds]
+        for policy in (agent, greedy)
+    ]
+    assert best["paired_greedy"] == paired(*played).as_dict()

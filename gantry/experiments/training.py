@@ -509,7 +509,9 @@ def selection_text(selection: dict[str, Any]) -> str | None:
     test, beats = f"its {n} review episodes", selection["beats_reference"]
     if (confirmation := selection.get("confirmation")) is not None and "difference" in confirmation:
         m, k = confirmation["episodes"], len(confirmation["candidates"])
-        test = f"{m} further review episodes, the best of {k} candidates on them"
+        test = f"{m} further review episodes" + (
+            f", the best of {k} candidates on them" if k > 1 else ""
+        )
         beats = confirmation["beats_reference"]
         figures = (
             f"{confirmation['difference']:+.2f} parts/h (standard error "
