@@ -74,10 +74,11 @@ def table(roots: list[Path]) -> str:
             "cell",
             "adjusted − greedy [95 %]",
             "basic − greedy [95 %]",
+            "seeds ahead of greedy: adjusted, basic",
             "adjusted − basic per seed",
             "adjusted − basic [95 %] (sd)",
             "the review's choice: adjusted − basic [95 %] (sd)",
-            "confirmed − review's choice, 10 runs (changed)",
+            "confirmed − review's choice, 10 runs [95 %] (changed)",
             "10 h with failures: adjusted / basic / greedy",
         ]
     )
@@ -99,10 +100,11 @@ def table(roots: list[Path]) -> str:
                     cell,
                     interval(pa),
                     interval(pb),
+                    f"{sum(x > 0 for x in pa)}, {sum(x > 0 for x in pb)} of 5",
                     ", ".join(f"{x:+.2f}" for x in d),
                     f"{interval(d)} ({spread(d)})",
                     f"{interval(rd)} ({spread(rd)})",
-                    f"{statistics.fmean(gain):+.2f} ({changed} of 10)",
+                    f"{interval(gain)} ({changed} of 10)",
                     f"{long_run(a):.1f} / {long_run(b):.1f} / {long_run(a, 'greedy'):.1f}",
                 ]
             )

@@ -112,3 +112,12 @@ def test_the_confirmation_check_plays_the_reviews_choice(tmp_path: Path) -> None
         for policy in (agent, greedy)
     ]
     assert best["paired_greedy"] == paired(*played).as_dict()
+
+
+@pytest.mark.slow
+def test_the_confirmation_table_is_the_archives() -> None:
+    rows = table_rows("confirmation_table.py", DATA / "confirm", DATA / "confirm-rest")
+    assert len(rows) == 9
+    text = docs_text()
+    for row in rows:
+        assert row in text, row
