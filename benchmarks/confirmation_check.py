@@ -14,18 +14,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
+from gantry.experiments.settings import RunSettings
 from gantry.experiments.training import LearnedPolicy
 from gantry.sim.evaluation import Baseline, paired, play
 from rl.checkpoint import load
-from rl.dqn import layout, save_model
+from rl.dqn import layout
 from rl.mlp import init_like_torch
 from rl.seeds import episode_seeds
 
@@ -42,41 +40,31 @@ def review_best(point: Path, episodes: int = 100) -> dict[str, Any] | None:
     result: dict[str, Any] = {"kept_episode": first["kept_episode"]}
     if confirmation["chosen"] == 0:
         return {**result, "same_as_kept": True}
-    values = load(point / "checkpoint.pt")["candidates"][0]["values"]
-    with tempfile.TemporaryDirectory() as folder:
-        shutil.copyfile(point / "settings.json", Path(folder) / "settings.json")
-        agent = _agent(Path(folder), point, np.asarray(values, np.float32))
-        cell = agent.cell
-        greedy = Baseline("greedy", cell)
-        seeds = episode_seeds("validation", episodes)
-        played = {}
-        for name, policy in (("agent", agent), ("greedy", greedy)):
-            env = policy.make_env(cell)
-            played[name] = [play(policy, cell, seed, env) for seed in seeds]
+    values = np.asarray(load(point / "checkpoint.pt")["candidates"][0]["values"], np.float32)
+    agent = _agent(point, values)
+    cell = agent.cell
+    greedy = Baseline("greedy", cell)
+    seeds = episode_seeds("validation", episodes)
+    played = {}
+    for name, policy in (("agent", agent), ("greedy", greedy)):
+        env = policy.make_env(cell)
+        played[name] = [play(policy, cell, seed, env) for seed in seeds]
     against = paired(played["agent"], played["greedy"]).as_dict()
     return {**result, "same_as_kept": False, "paired_greedy": against}
 
 
-def _agent(folder: Path, point: Path, values: np.ndarray[Any, Any]) -> LearnedPolicy:
-    """The run's policy with ``values`` as its application model."""
-    from gantry.experiments.settings import RunSettings
-    from gantry.experiments.training import make_env
-
-    settings = RunSettings.read(point)
-    env: gym.Env[Any, int] = make_env(
-        "basic" if settings.approach == "basic" else "adjusted",
-        None,
-        settings.cell_config(),
-        settings.dqn.machine_input,
-        settings.deadlock_guard,
-        settings.load_order,
+def _agent(point: Path, values: np.ndarray[Any, Any]) -> LearnedPolicy:
+    """The run's policy (its guard, masks, environment) acting by ``values`` instead of
+    its application model."""
+    agent = LearnedPolicy(point)
+    space = agent.make_env(agent.cell).observation_space
+    assert space.shape is not None
+    net = init_like_torch(
+        layout(int(space.shape[0]), agent.cell.n_actions, RunSettings.read(point).dqn), 0
     )
-    assert env.observation_space.shape is not None
-    inputs, actions = int(env.observation_space.shape[0]), int(env.action_space.n)  # type: ignore[attr-defined]
-    net = init_like_torch(layout(inputs, actions, settings.dqn), 0)
     net.flat[:] = values
-    save_model(net, folder / "application_model.pt")
-    return LearnedPolicy(folder)
+    agent.forward = lambda obs: net.forward(np.asarray(obs, np.float32)[None])[0]
+    return agent
 
 
 def main() -> None:

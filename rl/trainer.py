@@ -455,32 +455,28 @@ class Trainer:
                 # difference (mean - 2 se): one that collapses on some episodes loses
                 paired = paired_difference(scores, self.reference)
                 selection_score = paired["difference"] - 2 * paired["standard_error"]
-        if selection_score is not None and selection_score > self.application_score:
+        if selection_score is None:
+            return app_updated, review_score, paired
+        reviewed = {
+            "kept_episode": self.episode,
+            "kept_actions": self.actions_total,
+            **(paired or {}),
+        }
+        if selection_score > self.application_score:
             self.learner.keep()
             self.application_score, app_updated = selection_score, True
-            self.kept = {
-                "kept_episode": self.episode,
-                "kept_actions": self.actions_total,
-                **(paired or {}),
-            }
-        if c.select == "evaluate" and selection_score is not None:
-            self._add_candidate(selection_score, paired)
+            self.kept = reviewed
+        if c.select == "evaluate":
+            self._add_candidate(selection_score, reviewed)
         return app_updated, review_score, paired
 
-    def _add_candidate(self, score: float, paired: dict[str, Any] | None) -> None:
+    def _add_candidate(self, score: float, reviewed: dict[str, Any]) -> None:
         """The reviewed model joins the candidates if it is among the best so far."""
         k = self.config.confirm_candidates
         if not k or (len(self.candidates) == k and score <= self.candidates[-1]["score"]):
             return
         self.candidates.append(
-            {
-                "score": score,
-                "kept_episode": self.episode,
-                "kept_actions": self.actions_total,
-                **(paired or {}),
-                "values": self.learner.snapshot(),
-                "confirmation": None,
-            }
+            {"score": score, **reviewed, "values": self.learner.snapshot(), "confirmation": None}
         )
         # stable: of equal scores the earlier model stays ahead, as in the review's rule
         self.candidates.sort(key=lambda c: -c["score"])
@@ -515,8 +511,9 @@ class Trainer:
         self.learner.restore(chosen["values"])
         self.learner.keep()
         self.learner.restore(online)
-        review = {k: v for k, v in chosen.items() if k not in ("values", "confirmation", "score")}
-        self.kept = review
+        self.kept = {
+            k: v for k, v in chosen.items() if k not in ("values", "confirmation", "score")
+        }
         self.confirmation = {
             "episodes": len(self._confirm_seeds),
             "chosen": best,
