@@ -132,6 +132,10 @@ class DQNConfig:
     #: own, an empty memory, exploration and demonstrations from their start), keeping
     #: the kept model until a new one beats it; else it goes on learning as it was.
     extension_restart: bool = False
+    #: How many extensions of ``extension_actions`` a run may take, one after another
+    #: while its kept model does not beat the reference; with ``extension_restart``
+    #: each learns again from a seed of its own (``rl.seeds.attempt_seed``). 1: one.
+    extension_attempts: int = 1
     #: The reward-machine approaches' machine-state input: "one-hot" (the thesis) or
     #: "features", the environment's own vector per state (RewardMachineEnv's
     #: ``state_features``), which the Trainer checks the env has.
@@ -233,6 +237,9 @@ def _check_schedule(c: DQNConfig) -> None:
         value = getattr(c, name)
         if not isinstance(value, int) or isinstance(value, bool) or value < 0:
             raise ValueError(f"{name} must be a non-negative integer, not {value!r}")
+    attempts = c.extension_attempts
+    if not isinstance(attempts, int) or isinstance(attempts, bool) or attempts < 1:
+        raise ValueError(f"extension_attempts must be a positive integer, not {attempts!r}")
     if not 0 <= c.guide_probability <= 1:
         raise ValueError(f"guide_probability must be in [0, 1], not {c.guide_probability}")
     if (c.confirm_candidates > 0) != (c.confirm_episodes > 0):

@@ -140,6 +140,8 @@ class Trainer:
         self.budget_episode: int | None = None
         #: the actions before the current attempt (an extension's restart) began
         self.attempt_start = 0
+        #: the extension's fresh starts so far (``extension_attempts`` at most)
+        self.restarts = 0
         self.stop_requested = False
         self.interrupted = False  # stopped by a signal, not by its budget
         n, m = config.review_episodes, config.confirm_episodes
@@ -317,6 +319,7 @@ class Trainer:
             "actions_total": self.actions_total,
             "extended": self.extended,
             "restarted": self.attempt_start > 0,
+            "restarts": self.restarts,
         }
         if self.kept is not None:
             result.update(self.kept)
@@ -417,6 +420,14 @@ class Trainer:
             self.budget_episode = self.episode
             if c.extension_restart and not self.spent():
                 self._restart()
+        elif (
+            self.budget_episode is not None
+            and c.extension_restart
+            and 0 < self.restarts < c.extension_attempts
+            and self.learnt >= c.extension_actions
+            and not self.spent()
+        ):
+            self._restart()  # the last extension learnt no model that beats the reference
         return record
 
     @property
@@ -429,7 +440,8 @@ class Trainer:
         """The extension's fresh start: the learner from a seed of its own, exploration
         and demonstrations from their beginning; the kept model stays."""
         self.attempt_start = self.actions_total
-        self.learner.restart(attempt_seed(self.config.seed, 1))
+        self.restarts += 1
+        self.learner.restart(attempt_seed(self.config.seed, self.restarts))
         self.epsilon = self.config.epsilon_start
         self.review = []
 
@@ -603,13 +615,13 @@ class Trainer:
 
     def spent(self) -> bool:
         """The action budget (``config.actions``) is used up, and with
-        ``extension_actions`` the kept model beats the reference or the extension is
-        used up too."""
+        ``extension_actions`` the kept model beats the reference or the extensions
+        (``extension_attempts`` of them) are used up too."""
         c = self.config
         if not 0 < c.actions <= self.actions_total:
             return False
         if c.extension_actions and self.reference is not None and not self.kept_beats():
-            return self.actions_total >= c.actions + c.extension_actions
+            return self.actions_total >= c.actions + c.extension_attempts * c.extension_actions
         return True
 
     @property
@@ -639,6 +651,7 @@ class Trainer:
             "first_fill_recorded": self.first_fill_recorded,
             "budget_episode": self.budget_episode,
             "attempt_start": self.attempt_start,
+            "restarts": self.restarts,
             "random": self.rng.getstate(),
             "numpy": self.np_rng.bit_generator.state,
         }
@@ -682,6 +695,8 @@ class Trainer:
         self.first_fill_recorded = state["first_fill_recorded"]
         self.budget_episode = state.get("budget_episode")
         self.attempt_start = state.get("attempt_start", 0)
+        # checkpoints from before extension_attempts held one restart at most
+        self.restarts = state.get("restarts", int(self.attempt_start > 0))
         self.rng.setstate(state["random"])
         self.np_rng.bit_generator.state = state["numpy"]
 

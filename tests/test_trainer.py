@@ -244,6 +244,44 @@ def test_an_extension_may_learn_again_from_scratch(tmp_path: Path) -> None:
     assert isinstance(beaten.learner, Counting) and beaten.learner.restarts == []
 
 
+def test_each_extension_may_learn_again_from_a_seed_of_its_own(tmp_path: Path) -> None:
+    """Two extensions: the reference is never beaten, so the run restarts after its
+    budget and again after its first extension, each from a seed of its own; a run
+    stopped in its second extension resumes to the same end."""
+    from rl.seeds import attempt_seed
+
+    c = dataclasses.replace(
+        EXTENDED, epsilon_start=1.0, extension_restart=True, extension_attempts=2
+    )
+    trainer = Trainer(Steps(), c, tmp_path / "whole", learner=Counting, reference=[0.5] * 2)
+    trainer.train()
+    assert isinstance(trainer.learner, Counting)
+    assert trainer.learner.restarts == [attempt_seed(0, 1), attempt_seed(0, 2)]
+    assert len(set(trainer.learner.restarts)) == 2
+    assert [r["epsilon"] for r in records(tmp_path / "whole")] == [0.5, 0.0] * 3
+    selection = json.loads((tmp_path / "whole" / "selection.json").read_text())
+    assert selection["actions_total"] == 30 and selection["restarts"] == 2
+    part = Trainer(Steps(), c, tmp_path / "part", learner=Counting, reference=[0.5] * 2)
+    part.train(episodes=5)
+    resumed = Trainer(Steps(), c, tmp_path / "part", learner=Counting, reference=[0.5] * 2)
+    resumed.resume()
+    assert resumed.restarts == 2
+    resumed.train()
+    assert resumed.episode == trainer.episode == 6
+    assert resumed.selection() == trainer.selection()
+    beaten = Trainer(Steps(), c, tmp_path / "b", learner=Counting, reference=[0.0] * 2)
+    beaten.train()  # the kept model beats the reference in time: no restart at all
+    assert isinstance(beaten.learner, Counting) and beaten.learner.restarts == []
+    assert beaten.restarts == 0 and beaten.episode == 2
+
+
+@pytest.mark.parametrize("attempts", [0, -1, True, 1.5])
+def test_extension_attempts_is_a_positive_integer(tmp_path: Path, attempts: object) -> None:
+    c = dataclasses.replace(EXTENDED, extension_attempts=attempts)
+    with pytest.raises(ValueError, match="extension_attempts must be a positive integer"):
+        Trainer(Steps(), c, tmp_path, learner=Counting)
+
+
 def test_a_restarted_dqn_keeps_its_application_model() -> None:
     import random
 

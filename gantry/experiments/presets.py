@@ -36,7 +36,8 @@ the greedy dispatching rule on the first review episode:
   the exploration's length in actions, and a run whose kept model does not beat greedy
   on its review episodes when that budget is spent learns again from scratch for up to
   as many actions (``extension_actions``, ``extension_restart``: new initial values,
-  an empty memory, exploration and demonstrations from their start), keeping its kept
+  an empty memory, exploration and demonstrations from their start), and where that
+  fails too, once more from another seed (``extension_attempts=2``), keeping its kept
   model until a new one beats it, and ends with the first review whose kept model
   beats greedy: a run that beats greedy in time ends where it would without it. A
   budget the user gives holds as it is (unless ``--set extension_actions=N``).
@@ -123,6 +124,9 @@ REVIEW_EPISODES = 20
 #: episodes as validation has.
 CONFIRM_CANDIDATES = 5
 CONFIRM_EPISODES = 100
+#: The extensions a run whose kept model does not beat greedy may take, each learning
+#: again from scratch from a seed of its own.
+EXTENSION_ATTEMPTS = 2
 
 
 def check_preset(approach: str, preset: str) -> str | None:
@@ -159,6 +163,7 @@ def auto_config(approach: str, cell: CellConfig) -> DQNConfig:
         "confirm_episodes": CONFIRM_EPISODES,
         "extension_actions": 5 * exploration,
         "extension_restart": True,
+        "extension_attempts": EXTENSION_ATTEMPTS,
     }
     if approach == "basic":
         settings["mask"] = "neg-inf"
