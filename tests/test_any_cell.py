@@ -661,6 +661,7 @@ def test_the_auto_budget_comes_with_its_extension() -> None:
 
     own = _train_config(RunSpec(preset="auto"), False, CellConfig())
     assert own.actions == own.extension_actions == 150_000
+    assert own.extension_restart and own.extension_attempts == 2
     given = _train_config(RunSpec(preset="auto", actions=1000), False, CellConfig())
     assert given.actions == 1000 and given.extension_actions == 0
     asked = RunSpec(preset="auto", actions=1000, dqn={"extension_actions": 500})
