@@ -116,8 +116,26 @@ def test_the_confirmation_check_plays_the_reviews_choice(tmp_path: Path) -> None
 
 @pytest.mark.slow
 def test_the_confirmation_table_is_the_archives() -> None:
-    rows = table_rows("confirmation_table.py", DATA / "confirm", DATA / "confirm-rest")
-    assert len(rows) == 8  # the large cell's points were not run
+    # flow-line seed 2 of the adjusted approach under extension_attempts=2 first
+    roots = (DATA / "flow-line-seed-2", DATA / "confirm", DATA / "confirm-rest")
+    rows = table_rows("confirmation_table.py", *roots)
+    assert len(rows) == 9
+    text = docs_text()
+    for row in rows:
+        assert row in text, row
+
+
+@pytest.mark.slow
+def test_the_more_seeds_tables_are_the_archives() -> None:
+    roots = (
+        DATA / "confirm-more-seeds",
+        DATA / "confirm-thesis-ten-seeds",
+        DATA / "flow-line-seed-2",
+        DATA / "confirm",
+        DATA / "confirm-rest",
+    )
+    rows = table_rows("more_seeds_table.py", *roots)
+    assert len(rows) == 3 + 3  # three cells; the thesis's seeds, its three rows
     text = docs_text()
     for row in rows:
         assert row in text, row
