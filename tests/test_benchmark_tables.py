@@ -135,7 +135,7 @@ def test_the_more_seeds_tables_are_the_archives() -> None:
         DATA / "confirm-rest",
     )
     rows = table_rows("more_seeds_table.py", *roots)
-    assert len(rows) == 3 + 3  # three cells; the thesis's seeds, its three rows
+    assert len(rows) == 3 + 1 + 3  # three cells; the thesis's seeds: header, three rows
     text = docs_text()
     for row in rows:
         assert row in text, row
