@@ -138,10 +138,9 @@ class Trainer:
         self.first_fill_recorded = False
         #: the episode count when the action budget was reached (None: not yet)
         self.budget_episode: int | None = None
-        #: the actions before the current attempt (an extension's restart) began
-        self.attempt_start = 0
+        #: the actions before the current attempt (an extension's restart) began, and
         #: the extension's fresh starts so far (``extension_attempts`` at most)
-        self.restarts = 0
+        self.attempt_start, self.restarts = 0, 0
         self.stop_requested = False
         self.interrupted = False  # stopped by a signal, not by its budget
         n, m = config.review_episodes, config.confirm_episodes
@@ -416,6 +415,14 @@ class Trainer:
             self.write_memory_statistics("first_fill")
             self.first_fill_recorded = True
         self.episode += 1
+        self._extend()
+        return record
+
+    def _extend(self) -> None:
+        """At an episode's end: note where the action budget is reached, and start an
+        extension afresh (``extension_restart``) where the budget or the last extension
+        is spent and its kept model does not beat the reference."""
+        c = self.config
         if self.budget_episode is None and 0 < c.actions <= self.actions_total:
             self.budget_episode = self.episode
             if c.extension_restart and not self.spent():
@@ -427,8 +434,7 @@ class Trainer:
             and self.learnt >= c.extension_actions
             and not self.spent()
         ):
-            self._restart()  # the last extension learnt no model that beats the reference
-        return record
+            self._restart()
 
     @property
     def learnt(self) -> int:
