@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from approaches_table import CELLS, ahead, header, interval, long_run, row
-from confirmation_table import point
+from confirmation_table import point, spread
 
 FIRST, MORE = range(5), range(5, 10)
 
@@ -70,8 +70,8 @@ def approaches(roots: list[Path]) -> str:
                     listed(pa),
                     listed(pb),
                     listed(d),
-                    f"{interval(d)} ({statistics.stdev(d):.2f})",
-                    f"{interval(d10)} ({statistics.stdev(d10):.2f})",
+                    f"{interval(d)} ({spread(d)})",
+                    f"{interval(d10)} ({spread(d10)})",
                     f"{sum(x > 0 for x in ahead(a0) + pa)}, {sum(x > 0 for x in ahead(b0) + pb)}"
                     " of 10",
                     f"{long_run(a):.1f} / {long_run(b):.1f} / {long_run(a, 'greedy'):.1f}",

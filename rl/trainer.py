@@ -420,18 +420,17 @@ class Trainer:
 
     def _extend(self) -> None:
         """At an episode's end: note where the action budget is reached, and start an
-        extension afresh (``extension_restart``) where the budget or the last extension
-        is spent and its kept model does not beat the reference."""
+        extension afresh (``extension_restart``) where the current attempt (the budget,
+        then each extension) is used up and the kept model does not beat the reference."""
         c = self.config
         if self.budget_episode is None and 0 < c.actions <= self.actions_total:
             self.budget_episode = self.episode
-            if c.extension_restart and not self.spent():
-                self._restart()
-        elif (
+        length = c.extension_actions if self.restarts else c.actions
+        if (
             self.budget_episode is not None
             and c.extension_restart
-            and 0 < self.restarts < c.extension_attempts
-            and self.learnt >= c.extension_actions
+            and self.restarts < c.extension_attempts
+            and self.learnt >= length
             and not self.spent()
         ):
             self._restart()
